@@ -1,0 +1,73 @@
+"""lmicons: exactly re-checked certificates for the consensus of switched multi-agent systems.
+
+A team of agents runs the protocol of Zheng, Ma and Wang ("Consensus of switched multi-agent
+systems"): the network switches arbitrarily between CT modes ``dx/dt = -L_s x`` and DT modes
+``x(k+1) = (I - h L_s) x(k)``. lmicons answers, with proofs anyone can re-check:
+
+* :func:`certify` - does the network reach consensus under arbitrary switching at ``h``?
+* :func:`max_certified_h` - the largest certified ``h``, bracketed;
+* :func:`max_decay_rate` - the best certified decay rates at ``h``;
+* :func:`analytic_bounds` - the paper's bounds and the closed forms, for comparison;
+* :func:`check` / :func:`load_certificate` - re-prove a certificate with no solver.
+
+Examples
+--------
+>>> import lmicons
+>>> gs = lmicons.GraphSet.example("paper-example-1")
+>>> lmicons.certify(gs, "0.4056").verdict
+<Verdict.CERTIFIED: 'certified'>
+"""
+
+from .bounds import AnalyticBounds, analytic_bounds, nonlinear_protocol_bound
+from .certificate import (
+    Certificate,
+    CertifyResult,
+    DecayRateResult,
+    Disproof,
+    MaxHResult,
+    SearchStep,
+    Verdict,
+    check,
+    load_certificate,
+)
+from .decide import certify
+from .errors import (
+    ArgumentError,
+    CertificateError,
+    DimensionError,
+    GraphSetError,
+    LmiconsError,
+    LmiconsWarning,
+)
+from .graphs import GraphSet, example_names
+from .search import max_certified_h, max_decay_rate
+from .verify import CheckResult
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AnalyticBounds",
+    "ArgumentError",
+    "Certificate",
+    "CertificateError",
+    "CertifyResult",
+    "CheckResult",
+    "DecayRateResult",
+    "DimensionError",
+    "Disproof",
+    "GraphSet",
+    "GraphSetError",
+    "LmiconsError",
+    "LmiconsWarning",
+    "MaxHResult",
+    "SearchStep",
+    "Verdict",
+    "analytic_bounds",
+    "certify",
+    "check",
+    "example_names",
+    "load_certificate",
+    "max_certified_h",
+    "max_decay_rate",
+    "nonlinear_protocol_bound",
+]

@@ -1,0 +1,625 @@
+"""Results and certificates: small frozen dataclasses that print well and serialize to JSON.
+
+* :class:`Verdict` - CERTIFIED (exact proof), DISPROVED (a checked counterexample),
+  INCONCLUSIVE (neither; the reason says why).
+* :class:`Certificate` - everything needed to re-check a claim with no solver: the graph set
+  (exact weights), ``h``, ``rho_c``, ``kappa`` and ``P`` as exact rationals. ``save`` /
+  :func:`load_certificate` write and read it; :func:`check` re-proves it.
+* :class:`Disproof` - a mode that does not converge (or decays too slowly), with evidence.
+* :class:`CertifyResult`, :class:`MaxHResult`, :class:`DecayRateResult` - what the API returns.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import enum
+import json
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import flint
+import numpy as np
+
+from .errors import CertificateError, GraphSetError
+from .exact import fraction_str
+from .graphs import GraphSet
+from .subspace import rational_to_orth
+from .verify import CheckResult, verify_lmis
+
+__all__ = [
+    "Verdict",
+    "Certificate",
+    "Disproof",
+    "SearchStep",
+    "CertifyResult",
+    "MaxHResult",
+    "DecayRateResult",
+    "load_certificate",
+    "check",
+    "FORMAT",
+]
+
+FORMAT = "lmicons-certificate/1"
+VERSION = "0.1.0"
+
+
+class Verdict(enum.Enum):
+    """The three answers lmicons gives."""
+
+    CERTIFIED = "certified"
+    DISPROVED = "disproved"
+    INCONCLUSIVE = "inconclusive"
+
+    def __str__(self) -> str:
+        return self.name
+
+
+def alpha_lower_bound(rho_c: Fraction, kappa: Fraction) -> float:
+    """Rigorous lower bound (a float) of the paper's combined rate
+    ``alpha = min(rho_c, -ln(kappa) / 2)`` for exact ``rho_c`` and ``0 < kappa <= 1``.
+
+    The logarithm is evaluated in arb ball arithmetic and its enclosure's lower end taken.
+
+    Examples
+    --------
+    >>> round(alpha_lower_bound(Fraction(1), Fraction(64, 100)), 9)
+    0.223143551
+    """
+    if kappa <= 0:
+        raise ValueError("kappa must be > 0")
+    ball = -flint.arb(flint.fmpq(kappa.numerator, kappa.denominator)).log() / 2
+    return min(_float_below(rho_c), _float_below(_arb_lower(ball)))
+
+
+def _arb_lower(x: flint.arb) -> Fraction:
+    """Exact lower end ``mid - rad`` of an arb ball."""
+    m, e = x.mid().man_exp()
+    r, re = x.rad().man_exp()
+    return Fraction(int(m)) * Fraction(2) ** int(e) - Fraction(int(r)) * Fraction(2) ** int(re)
+
+
+def _float_below(x: Fraction) -> float:
+    """The largest float <= x (exactly)."""
+    f = float(x)
+    return math.nextafter(f, -math.inf) if Fraction(f) > x else f
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """An exactly checkable CQLF certificate.
+
+    Attributes
+    ----------
+    graph_set : GraphSet
+    h : Fraction
+        Sampling period.
+    rho_c : Fraction
+        Certified CT rate: ``dV/dt <= -2 rho_c V`` in every CT mode.
+    kappa : Fraction
+        Certified DT factor: ``V(k+1) <= kappa V(k)`` in every DT mode.
+    P : tuple of tuple of Fraction
+        ``V = y^T P y`` with ``y_i = x_i - x_n`` (i = 1..n-1, agents in ``graph_set.nodes``
+        order).
+    method : str
+        How ``P`` was found (``"P = I"``, ``"SDP (Clarabel)"``, ...): provenance only.
+    created : str
+        ISO timestamp.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> cert = lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6").certificate
+    >>> cert.h, cert.check().valid
+    (Fraction(3, 5), True)
+    """
+
+    graph_set: GraphSet
+    h: Fraction
+    rho_c: Fraction
+    kappa: Fraction
+    P: tuple[tuple[Fraction, ...], ...] = field(repr=False)
+    method: str = ""
+    created: str = ""
+
+    @property
+    def alpha(self) -> float:
+        """Lower bound of the combined rate ``min(rho_c, -ln(kappa)/2)`` (float)."""
+        return alpha_lower_bound(self.rho_c, self.kappa)
+
+    @property
+    def claim(self) -> str:
+        """The statement this certificate proves, in words."""
+        gs = self.graph_set
+        base = (f"The switched system on graph set {gs.name!r} ({gs.m} graph(s), {gs.n} agents) "
+                f"reaches consensus under arbitrary switching between the CT modes "
+                f"dx/dt = -L_s x and the DT modes x+ = (I - h L_s) x at h = {fraction_str(self.h)}")
+        if self.rho_c == 0 and self.kappa == 1:
+            return base + f" (and at every h in (0, {fraction_str(self.h)}])."
+        return (base + f", with V(y) = y^T P y decaying as dV/dt <= -2 rho_c V "
+                f"(rho_c = {fraction_str(self.rho_c)}) in CT modes and V+ <= kappa V "
+                f"(kappa = {fraction_str(self.kappa)}) in DT modes, so "
+                f"V(t) <= exp(-2 alpha t) V(0) with alpha >= {self.alpha:.9g} (t = t_c + t_d).")
+
+    def P_orthonormal(self) -> np.ndarray:
+        """``P`` in the orthonormal (Helmert) basis, as floats."""
+        return rational_to_orth(np.array([[float(v) for v in row] for row in self.P]))
+
+    def check(self) -> CheckResult:
+        """Re-prove the certificate exactly (no solver). See :func:`lmicons.verify.verify_lmis`."""
+        return verify_lmis(self.graph_set, self.h, self.rho_c, self.kappa, self.P)
+
+    def lmis(self) -> list[str]:
+        names = ["P > 0"]
+        for g in self.graph_set.graph_names:
+            names.append(f"CT {g}: Lrat^T P + P Lrat - 2 rho_c P > 0")
+            names.append(f"DT {g}: kappa P - (I - h Lrat)^T P (I - h Lrat) > 0")
+        return names
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary; every number needed for the check is an exact string."""
+        return {
+            "format": FORMAT,
+            "claim": self.claim,
+            "h": fraction_str(self.h),
+            "rho_c": fraction_str(self.rho_c),
+            "kappa": fraction_str(self.kappa),
+            "alpha_lower_bound": self.alpha,
+            "basis": "y_i = x_i - x_n for i = 1..n-1 (agents in graph_set.nodes order); "
+                     "V(y) = y^T P y; Lrat_s = E L_s R with (Lrat_s)_ij = (L_s)_ij - (L_s)_nj",
+            "lmis": self.lmis(),
+            "P": [[fraction_str(v) for v in row] for row in self.P],
+            "graph_set": self.graph_set.to_dict(),
+            "provenance": {"method": self.method, "lmicons": VERSION, "created": self.created},
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write the certificate as JSON. Returns the path.
+
+        Examples
+        --------
+        >>> import lmicons, tempfile, os
+        >>> cert = lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6").certificate
+        >>> p = cert.save(os.path.join(tempfile.mkdtemp(), "c.json"))
+        >>> lmicons.check(lmicons.load_certificate(p)).valid
+        True
+        """
+        path = Path(path)
+        path.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
+        return path
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "certificate") -> Certificate:
+        """Read a certificate from its JSON dictionary (numbers must be exact strings)."""
+        if not isinstance(data, dict):
+            raise CertificateError(f"{source}: not a JSON object")
+        missing = [k for k in ("h", "rho_c", "kappa", "P", "graph_set") if k not in data]
+        if missing:
+            raise CertificateError(f"{source}: missing key(s) {', '.join(missing)}")
+        fmt = data.get("format", FORMAT)
+        if fmt != FORMAT:
+            raise CertificateError(f"{source}: unknown format {fmt!r} (expected {FORMAT!r})")
+
+        def rat(v: Any, what: str) -> Fraction:
+            if isinstance(v, bool) or not isinstance(v, (str, int)):
+                raise CertificateError(f"{source}: {what} must be an exact rational string "
+                                       f"such as \"1013/2500\", got {v!r}")
+            try:
+                return Fraction(str(v).strip())
+            except (ValueError, ZeroDivisionError):
+                raise CertificateError(f"{source}: {what} = {v!r} is not a rational") from None
+
+        try:
+            gs = GraphSet.from_dict(data["graph_set"], source=f"{source}: graph_set")
+        except GraphSetError as exc:
+            raise CertificateError(str(exc)) from None
+        P = data["P"]
+        k = gs.n - 1
+        if not isinstance(P, list) or len(P) != k or any(
+                not isinstance(r, list) or len(r) != k for r in P):
+            raise CertificateError(f"{source}: P must be a {k} x {k} list of lists for "
+                                   f"{gs.n} agents")
+        Pq = tuple(tuple(rat(v, f"P[{i + 1}][{j + 1}]") for j, v in enumerate(row))
+                   for i, row in enumerate(P))
+        prov = data.get("provenance") or {}
+        return cls(gs, rat(data["h"], "h"), rat(data["rho_c"], "rho_c"),
+                   rat(data["kappa"], "kappa"), Pq, method=str(prov.get("method", "")),
+                   created=str(prov.get("created", "")))
+
+    def __str__(self) -> str:
+        return (f"Certificate for {self.graph_set.name!r}: h = {fraction_str(self.h)}, "
+                f"rho_c = {fraction_str(self.rho_c)}, kappa = {fraction_str(self.kappa)} "
+                f"({self.method})")
+
+
+def load_certificate(path: str | Path) -> Certificate:
+    """Read a certificate file written by :meth:`Certificate.save`.
+
+    Raises
+    ------
+    CertificateError
+        Not JSON, missing keys, malformed numbers, or an invalid graph set.
+    OSError
+        The file cannot be read.
+
+    Examples
+    --------
+    >>> import lmicons, pathlib
+    >>> lmicons.load_certificate(pathlib.Path("nonexistent.json"))
+    Traceback (most recent call last):
+    ...
+    FileNotFoundError: [Errno 2] No such file or directory: 'nonexistent.json'
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise CertificateError(f"{path}: not valid JSON: {exc}") from None
+    return Certificate.from_dict(data, source=str(path))
+
+
+def check(certificate: Certificate | str | Path) -> CheckResult:
+    """Re-prove a certificate exactly, with no solver.
+
+    Parameters
+    ----------
+    certificate : Certificate or path
+        A path is loaded first; a file that cannot be parsed gives an invalid result with
+        the reason (not an exception).
+
+    Returns
+    -------
+    CheckResult
+        ``.valid`` and ``.reason``.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> cert = lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6").certificate
+    >>> lmicons.check(cert).valid
+    True
+    """
+    if not isinstance(certificate, Certificate):
+        try:
+            certificate = load_certificate(certificate)
+        except CertificateError as exc:
+            return CheckResult(False, str(exc))
+    return certificate.check()
+
+
+def now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+
+
+# ---------------------------------------------------------------------------- evidence
+@dataclass(frozen=True)
+class Disproof:
+    """Evidence that a claim is false: a mode that, used forever, breaks it.
+
+    Attributes
+    ----------
+    kind : str
+        ``"no-spanning-tree"``, ``"dt-mode-not-converging"``, ``"ct-rate-too-high"`` or
+        ``"dt-factor-too-low"``.
+    graph : str
+        The mode's graph.
+    mode : str
+        ``"CT"`` or ``"DT"``.
+    eigenvalue : complex
+        The offending eigenvalue of ``L_s`` (floating-point value, for reading).
+    detail : str
+        The argument in words.
+    method : str
+        How it was proved: ``"combinatorial"`` (condensation), ``"Schur-Cohn (exact)"`` or
+        ``"arb root enclosure"``.
+    """
+
+    kind: str
+    graph: str
+    mode: str
+    eigenvalue: complex
+    detail: str
+    method: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "graph": self.graph, "mode": self.mode,
+                "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
+                "detail": self.detail, "method": self.method}
+
+    def __str__(self) -> str:
+        return f"{self.mode} mode {self.graph}: {self.detail} [{self.method}]"
+
+
+@dataclass(frozen=True)
+class SearchStep:
+    """One step of a search, for the trace and the progress line.
+
+    Attributes
+    ----------
+    index : int
+    kind : str
+        ``"candidate"``, ``"probe"``, ``"dinkelbach"``, ``"extrapolate"``, ``"bracket"``,
+        ``"exact-check"``.
+    level : float
+        The level tried (``h`` or a rate).
+    status : str
+        Solver status, or ``"no-sdp"`` for closed-form candidates, or the exact check's
+        outcome.
+    margin : float or None
+    own_level : float or None
+        The level the resulting ``P`` certifies by its own generalized eigenvalues.
+    lo, hi : float
+        The bracket after the step.
+    seconds : float
+    note : str
+    """
+
+    index: int
+    kind: str
+    level: float
+    status: str
+    margin: float | None
+    own_level: float | None
+    lo: float
+    hi: float
+    seconds: float
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: getattr(self, k) for k in ("index", "kind", "level", "status", "margin",
+                                              "own_level", "lo", "hi", "seconds", "note")}
+
+    def __str__(self) -> str:
+        m = "" if self.margin is None else f" t={self.margin:+.3e}"
+        o = "" if self.own_level is None else f" own={self.own_level:.10g}"
+        return (f"#{self.index:<2d} {self.kind:<11} at {self.level:.10g}: {self.status}{m}{o} "
+                f"-> [{self.lo:.10g}, {self.hi:.10g}] ({self.seconds:.2f}s) {self.note}").rstrip()
+
+
+def _json_float(x: float | None) -> float | None:
+    if x is None:
+        return None
+    return x if math.isfinite(x) else None
+
+
+@dataclass(frozen=True)
+class CertifyResult:
+    """Result of :func:`lmicons.certify`.
+
+    Attributes
+    ----------
+    verdict : Verdict
+    reason : str
+    h, rho_c, kappa : float
+        The claim that was tested (exact values in ``h_exact`` etc. and in the certificate).
+    h_exact, rho_c_exact, kappa_exact : Fraction
+    margins : dict
+        Smallest eigenvalue of each LMI block for the candidate ``P`` (orthonormal basis,
+        ``trace P = n - 1``); empty when no candidate was tried.
+    certificate : Certificate or None
+        Present iff CERTIFIED.
+    disproof : Disproof or None
+        Present iff DISPROVED.
+    check : CheckResult or None
+        The exact check that was run (valid iff CERTIFIED).
+    method : str
+    sdp_solves : int
+    seconds : float
+    """
+
+    verdict: Verdict
+    reason: str
+    h: float
+    rho_c: float
+    kappa: float
+    h_exact: Fraction
+    rho_c_exact: Fraction
+    kappa_exact: Fraction
+    margins: dict[str, float] = field(default_factory=dict)
+    certificate: Certificate | None = None
+    disproof: Disproof | None = None
+    check: CheckResult | None = None
+    method: str = ""
+    sdp_solves: int = 0
+    seconds: float = 0.0
+    graph_set: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "verdict": self.verdict.name, "reason": self.reason, "graph_set": self.graph_set,
+            "h": fraction_str(self.h_exact), "rho_c": fraction_str(self.rho_c_exact),
+            "kappa": fraction_str(self.kappa_exact),
+            "margins": {k: _json_float(v) for k, v in self.margins.items()},
+            "method": self.method, "sdp_solves": self.sdp_solves, "seconds": self.seconds,
+            "disproof": None if self.disproof is None else self.disproof.to_dict(),
+            "check": None if self.check is None else self.check.to_dict(),
+            "certificate": None if self.certificate is None else self.certificate.to_dict(),
+        }
+
+    def __str__(self) -> str:
+        lines = [f"{self.verdict.name}: {self.graph_set} at h = {fraction_str(self.h_exact)}"
+                 + ("" if self.rho_c_exact == 0 and self.kappa_exact == 1 else
+                    f", rho_c = {fraction_str(self.rho_c_exact)}, "
+                    f"kappa = {fraction_str(self.kappa_exact)}"),
+                 f"  {self.reason}"]
+        if self.margins:
+            worst = min(self.margins.items(), key=lambda kv: kv[1])
+            lines.append(f"  candidate P: {self.method}; smallest LMI eigenvalue "
+                         f"{worst[1]:.3e} ({worst[0]})")
+        if self.check is not None and self.verdict is Verdict.CERTIFIED:
+            lines.append(f"  exact check: {len(self.check.checks)} LMIs proved over the "
+                         f"rationals in {self.check.seconds:.3f}s")
+        if self.sdp_solves:
+            lines.append(f"  SDP solves: {self.sdp_solves}")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class MaxHResult:
+    """Result of :func:`lmicons.max_certified_h`.
+
+    Attributes
+    ----------
+    verdict : Verdict
+        CERTIFIED when ``h_lo`` carries an exact certificate; DISPROVED when no ``h`` works
+        (a graph without spanning tree); INCONCLUSIVE otherwise.
+    h_lo : float
+        Largest certified sampling period (exact value in ``certificate.h``); 0.0 if none.
+        The certificate also proves every ``h`` in ``(0, h_lo]``.
+    h_hi : float
+        Upper end of the bracket: at ``h_hi`` either consensus provably fails
+        (``h_hi_basis == "h_nec"``) or the solver found no CQLF (``"solver"``).
+    h_hi_basis : str
+    h_nec : float
+    paper_bound : float or None
+    paper_theorem : str or None
+    sdp_solves : int
+    certificate : Certificate or None
+    trace : tuple of SearchStep
+    reason : str
+    rtol : float
+    seconds : float
+    disproof : Disproof or None
+    """
+
+    verdict: Verdict
+    h_lo: float
+    h_hi: float
+    h_hi_basis: str
+    h_nec: float
+    paper_bound: float | None
+    paper_theorem: str | None
+    sdp_solves: int
+    certificate: Certificate | None
+    trace: tuple[SearchStep, ...]
+    reason: str
+    rtol: float
+    seconds: float
+    graph_set: str = ""
+    disproof: Disproof | None = None
+
+    @property
+    def gap(self) -> float:
+        """Relative width ``(h_hi - h_lo) / h_hi`` of the bracket."""
+        return (self.h_hi - self.h_lo) / self.h_hi if self.h_hi > 0 else 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "verdict": self.verdict.name, "graph_set": self.graph_set, "h_lo": self.h_lo,
+            "h_lo_exact": None if self.certificate is None else fraction_str(self.certificate.h),
+            "h_hi": self.h_hi, "h_hi_basis": self.h_hi_basis, "gap": self.gap,
+            "h_nec": self.h_nec, "paper_bound": self.paper_bound,
+            "paper_theorem": self.paper_theorem, "sdp_solves": self.sdp_solves,
+            "rtol": self.rtol, "seconds": self.seconds, "reason": self.reason,
+            "disproof": None if self.disproof is None else self.disproof.to_dict(),
+            "trace": [s.to_dict() for s in self.trace],
+            "certificate": None if self.certificate is None else self.certificate.to_dict(),
+        }
+
+    def __str__(self) -> str:
+        basis = {"h_nec": "consensus fails (h_nec)", "solver": "no CQLF (solver)",
+                 "none": "no h > 0 works"}.get(self.h_hi_basis, self.h_hi_basis)
+        lines = [f"{self.verdict.name}: largest certified h for {self.graph_set}", ""]
+        lines.append(f"  h_lo (certified, exact)   {self.h_lo:.10g}"
+                     + ("" if self.certificate is None else
+                        f"   = {fraction_str(self.certificate.h)}"))
+        lines.append(f"  h_hi                      {self.h_hi:.10g}   [{basis}]")
+        lines.append(f"  relative gap              {self.gap:.2e}")
+        lines.append(f"  h_nec (necessary)         {self.h_nec:.10g}")
+        if self.paper_bound is not None:
+            lines.append(f"  paper bound ({self.paper_theorem})    {self.paper_bound:.10g}")
+        else:
+            lines.append("  paper bound               none (no theorem of the paper applies)")
+        lines.append(f"  SDP solves                {self.sdp_solves}")
+        lines.append(f"  time                      {self.seconds:.2f} s")
+        if self.certificate is not None:
+            lines.append(f"  certificate               {self.certificate.method}")
+        lines.append(f"  {self.reason}")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class DecayRateResult:
+    """Result of :func:`lmicons.max_decay_rate` at a fixed ``h``.
+
+    Attributes
+    ----------
+    verdict : Verdict
+        CERTIFIED when at least the combined rate carries a certificate.
+    h : float
+    rho_c : float
+        Best certified CT rate (with consensus at ``h``); 0.0 if none.
+    kappa : float
+        Best certified DT factor; 1.0 if none.
+    alpha : float
+        Best certified combined rate ``min(rho_c', -ln(kappa')/2)`` of one ``P``.
+    rho_c_limit, kappa_limit, alpha_limit : float
+        Mode-wise limits (no CQLF does better; the best values for undirected sets and for
+        one digraph).
+    certificate : Certificate or None
+        Certifies ``alpha`` (its ``rho_c`` and ``kappa`` jointly).
+    rho_c_certificate, kappa_certificate : Certificate or None
+    sdp_solves : int
+    trace : tuple of SearchStep
+    reason : str
+    seconds : float
+    """
+
+    verdict: Verdict
+    h: float
+    rho_c: float
+    kappa: float
+    alpha: float
+    rho_c_limit: float
+    kappa_limit: float
+    alpha_limit: float | None
+    certificate: Certificate | None
+    rho_c_certificate: Certificate | None
+    kappa_certificate: Certificate | None
+    sdp_solves: int
+    trace: tuple[SearchStep, ...]
+    reason: str
+    seconds: float
+    graph_set: str = ""
+    paper_rates: Any = None
+    disproof: Disproof | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        def c(x: Certificate | None) -> Any:
+            return None if x is None else x.to_dict()
+        return {
+            "verdict": self.verdict.name, "graph_set": self.graph_set, "h": self.h,
+            "rho_c": self.rho_c, "kappa": self.kappa, "alpha": self.alpha,
+            "rho_c_exact": None if self.rho_c_certificate is None
+            else fraction_str(self.rho_c_certificate.rho_c),
+            "kappa_exact": None if self.kappa_certificate is None
+            else fraction_str(self.kappa_certificate.kappa),
+            "rho_c_limit": self.rho_c_limit, "kappa_limit": self.kappa_limit,
+            "alpha_limit": _json_float(self.alpha_limit),
+            "paper_rates": None if self.paper_rates is None else self.paper_rates.to_dict(),
+            "sdp_solves": self.sdp_solves, "seconds": self.seconds, "reason": self.reason,
+            "disproof": None if self.disproof is None else self.disproof.to_dict(),
+            "trace": [s.to_dict() for s in self.trace],
+            "certificate": c(self.certificate), "rho_c_certificate": c(self.rho_c_certificate),
+            "kappa_certificate": c(self.kappa_certificate),
+        }
+
+    def __str__(self) -> str:
+        def f(x: float | None) -> str:
+            return "n/a" if x is None else f"{x:.10g}"
+        lines = [f"{self.verdict.name}: best certified decay rates for {self.graph_set} at "
+                 f"h = {self.h:g}", ""]
+        lines.append(f"  {'':<26}{'certified':>16}{'mode-wise limit':>18}")
+        lines.append(f"  {'rho_c (CT rate)':<26}{f(self.rho_c):>16}{f(self.rho_c_limit):>18}")
+        lines.append(f"  {'kappa (DT factor)':<26}{f(self.kappa):>16}{f(self.kappa_limit):>18}")
+        lines.append(f"  {'alpha (combined)':<26}{f(self.alpha):>16}{f(self.alpha_limit):>18}")
+        if self.paper_rates is not None:
+            p = self.paper_rates
+            lines.append(f"  paper's printed formulas ({p.theorem}): rho_c = {p.rho_c:.7g}, "
+                         f"kappa = {p.kappa:.7g}, alpha = {p.alpha:.7g}")
+        lines.append(f"  SDP solves {self.sdp_solves}, time {self.seconds:.2f} s")
+        lines.append(f"  {self.reason}")
+        return "\n".join(lines)

@@ -1,0 +1,260 @@
+"""The ``lmicons`` command: a thin layer over the Python API.
+
+Exit codes: 0 certified / valid, 1 disproved / invalid, 3 inconclusive, 2 usage or input
+error (a one-line message, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+from . import __version__
+from .bounds import analytic_bounds
+from .certificate import SearchStep, Verdict, check, load_certificate
+from .decide import certify
+from .errors import LmiconsError, LmiconsWarning
+from .graphs import GraphSet, example_names, example_path
+from .search import max_certified_h, max_decay_rate
+
+EXIT = {Verdict.CERTIFIED: 0, Verdict.DISPROVED: 1, Verdict.INCONCLUSIVE: 3}
+USAGE_ERROR = 2
+
+
+def _graphs(spec: str) -> GraphSet:
+    p = Path(spec)
+    if p.exists():
+        return GraphSet.load(p)
+    if spec in example_names():
+        return GraphSet.load(example_path(spec))
+    raise LmiconsError(f"{spec!r} is neither a file nor a built-in example "
+                       f"(examples: {', '.join(example_names())})")
+
+
+class _Progress:
+    """Progress line on stderr: overwritten in a terminal, one line per step otherwise."""
+
+    def __init__(self, stream: TextIO, enabled: bool) -> None:
+        self.stream, self.enabled = stream, enabled
+        self.tty = enabled and hasattr(stream, "isatty") and stream.isatty()
+        self.dirty = False
+
+    def __call__(self, step: SearchStep) -> None:
+        if not self.enabled:
+            return
+        what = step.note.split("]")[0].lstrip("[") if step.note.startswith("[") else ""
+        text = (f"[{what or 'search'}] step {step.index} {step.kind} at {step.level:.10g}: "
+                f"{step.status}; bracket [{step.lo:.10g}, {step.hi:.10g}]")
+        if self.tty:
+            self.stream.write("\r\033[K" + text)
+            self.dirty = True
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+
+    def done(self) -> None:
+        if self.tty and self.dirty:
+            self.stream.write("\r\033[K")
+            self.stream.flush()
+
+
+def _emit(args: argparse.Namespace, obj: Any, out: TextIO) -> None:
+    if args.json:
+        out.write(json.dumps(obj.to_dict(), indent=1) + "\n")
+    else:
+        out.write(str(obj) + "\n")
+
+
+def _save(args: argparse.Namespace, cert: Any, err: TextIO) -> None:
+    if getattr(args, "save", None):
+        if cert is None:
+            err.write("lmicons: no certificate to save\n")
+        else:
+            path = cert.save(args.save)
+            err.write(f"lmicons: certificate written to {path}\n")
+
+
+def _cmd_bounds(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    b = analytic_bounds(_graphs(args.graphs), args.h)
+    _emit(args, b, out)
+    return 0
+
+
+def _cmd_certify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    r = certify(_graphs(args.graphs), args.h, rho_c=args.rho_c, kappa=args.kappa,
+                use_sdp=not args.no_sdp)
+    _emit(args, r, out)
+    _save(args, r.certificate, err)
+    return EXIT[r.verdict]
+
+
+def _cmd_max_h(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    prog = _Progress(err, not args.quiet)
+    try:
+        r = max_certified_h(_graphs(args.graphs), rtol=args.rtol, max_solves=args.max_solves,
+                            progress=prog)
+    finally:
+        prog.done()
+    _emit(args, r, out)
+    if args.trace and not args.json:
+        out.write("\n  search trace:\n")
+        for s in r.trace:
+            out.write(f"    {s}\n")
+    _save(args, r.certificate, err)
+    return EXIT[r.verdict]
+
+
+def _cmd_rate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    prog = _Progress(err, not args.quiet)
+    try:
+        r = max_decay_rate(_graphs(args.graphs), args.h, rtol=args.rtol,
+                           max_solves=args.max_solves, progress=prog)
+    finally:
+        prog.done()
+    _emit(args, r, out)
+    _save(args, r.certificate, err)
+    return EXIT[r.verdict]
+
+
+def _cmd_check(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    try:
+        cert = load_certificate(args.certificate)
+    except LmiconsError as exc:
+        res = check(args.certificate)  # an invalid result carrying the reason
+        if args.json:
+            out.write(json.dumps(res.to_dict(), indent=1) + "\n")
+        else:
+            out.write(f"INVALID: {exc}\n")
+        return 1
+    res = cert.check()
+    if args.json:
+        d = res.to_dict()
+        d["claim"] = cert.claim
+        out.write(json.dumps(d, indent=1) + "\n")
+    else:
+        out.write(str(res) + "\n")
+        if res.valid:
+            out.write(f"\n  {cert.claim}\n")
+    return 0 if res.valid else 1
+
+
+def _cmd_examples(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    rows = []
+    for name in example_names():
+        gs = GraphSet.load(example_path(name))
+        rows.append({"name": name, "agents": gs.n, "graphs": gs.m,
+                     "kind": "undirected" if gs.undirected else "directed",
+                     "description": gs.description})
+    if args.json:
+        out.write(json.dumps(rows, indent=1) + "\n")
+        return 0
+    out.write(f"{'name':<26}{'agents':>7}{'graphs':>7}  {'kind':<11} description\n")
+    for r in rows:
+        d = r["description"]
+        d = d if len(d) <= 70 else d[:67] + "..."
+        out.write(f"{r['name']:<26}{r['agents']:>7}{r['graphs']:>7}  {r['kind']:<11} {d}\n")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``lmicons`` command."""
+    p = argparse.ArgumentParser(
+        prog="lmicons",
+        description="Exactly re-checked certificates for the consensus of switched "
+                    "(continuous/discrete-time) multi-agent systems.",
+        epilog="GRAPHS is a JSON/YAML graph-set file or a built-in example name "
+               "(see 'lmicons examples'). Exit codes: 0 certified/valid, 1 disproved/invalid, "
+               "3 inconclusive, 2 usage or input error.")
+    p.add_argument("--version", action="version", version=f"lmicons {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def common(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--json", action="store_true", help="machine-readable output")
+
+    sp = sub.add_parser("bounds", help="the paper's analytic bounds and h_nec")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", default=None, help="also evaluate the rate formulas at this h")
+    common(sp)
+    sp.set_defaults(func=_cmd_bounds)
+
+    sp = sub.add_parser("certify", help="certify or disprove consensus at one h")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", required=True, help="sampling period (exact decimal or p/q)")
+    sp.add_argument("--rho-c", default="0", help="CT rate to certify (default 0)")
+    sp.add_argument("--kappa", default="1", help="DT factor to certify (default 1)")
+    sp.add_argument("--no-sdp", action="store_true", help="closed-form candidates only")
+    sp.add_argument("--save", metavar="F", help="write the certificate to F (JSON)")
+    common(sp)
+    sp.set_defaults(func=_cmd_certify)
+
+    sp = sub.add_parser("max-h", help="largest certified sampling period, bracketed")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--rtol", type=float, default=1e-6, help="relative bracket width (1e-6)")
+    sp.add_argument("--max-solves", type=int, default=40, help="SDP budget (40)")
+    sp.add_argument("--save", metavar="F", help="write the certificate at h_lo to F (JSON)")
+    sp.add_argument("--trace", action="store_true", help="print the search trace")
+    sp.add_argument("--quiet", action="store_true", help="no progress line")
+    common(sp)
+    sp.set_defaults(func=_cmd_max_h)
+
+    sp = sub.add_parser("rate", help="best certified decay rates at h")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", required=True, help="sampling period")
+    sp.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance (1e-6)")
+    sp.add_argument("--max-solves", type=int, default=40, help="SDP budget per search (40)")
+    sp.add_argument("--save", metavar="F", help="write the combined-rate certificate to F")
+    sp.add_argument("--quiet", action="store_true", help="no progress line")
+    common(sp)
+    sp.set_defaults(func=_cmd_rate)
+
+    sp = sub.add_parser("check", help="re-prove a certificate file exactly (no solver)")
+    sp.add_argument("certificate", metavar="CERT")
+    common(sp)
+    sp.set_defaults(func=_cmd_check)
+
+    sp = sub.add_parser("examples", help="list the built-in example graph sets")
+    common(sp)
+    sp.set_defaults(func=_cmd_examples)
+    return p
+
+
+def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
+         stderr: TextIO | None = None) -> int:
+    """Run the ``lmicons`` command; returns the exit code.
+
+    Examples
+    --------
+    >>> import io
+    >>> out = io.StringIO()
+    >>> main(["certify", "path-3", "--h", "0.6"], stdout=out, stderr=io.StringIO())
+    0
+    >>> out.getvalue().splitlines()[0]
+    'CERTIFIED: path-3 at h = 3/5'
+    """
+    out = stdout if stdout is not None else sys.stdout
+    err = stderr if stderr is not None else sys.stderr
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or usage error (2)
+        return int(exc.code) if isinstance(exc.code, int) else USAGE_ERROR
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            code = args.func(args, out, err)
+        except (LmiconsError, OSError) as exc:
+            err.write(f"lmicons: error: {exc}\n")
+            code = USAGE_ERROR
+        for w in caught:
+            if issubclass(w.category, LmiconsWarning):
+                err.write(f"lmicons: warning: {w.message}\n")
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,144 @@
+"""Decide one claim: ``certify(graph_set, h, rho_c=0, kappa=1)``.
+
+The answer is CERTIFIED (an exact certificate), DISPROVED (a mode that breaks the claim,
+checked exactly), or INCONCLUSIVE (neither, with the reason). The order is
+
+1. disproofs (a graph without spanning tree; a DT mode that does not converge at ``h``; a
+   mode whose own decay is slower than the claimed rates),
+2. cheap candidates (``P = I`` and, for one digraph, the eigenvector and commuting
+   constructions), screened in floating point and then proved exactly,
+3. one well-centred SDP (maximise the margin ``t`` with ``P >= t I``, each LMI ``>= t I``,
+   ``trace P = n - 1``) whose ``P`` is rounded to rationals and proved exactly.
+"""
+
+from __future__ import annotations
+
+import time
+from fractions import Fraction
+
+from .certificate import Certificate, CertifyResult, Verdict, now
+from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
+from .errors import ArgumentError
+from .exact import fraction_str, to_fraction
+from .graphs import GraphSet
+from .lmi import CQLFProblem, block_margins
+from .search import Candidate, cheap_candidates
+from .subspace import orthonormal_reduced
+from .verify import verify_lmis
+
+__all__ = ["certify"]
+
+
+def certify(
+    gs: GraphSet,
+    h: float | str | Fraction,
+    *,
+    rho_c: float | str | Fraction = 0,
+    kappa: float | str | Fraction = 1,
+    use_sdp: bool = True,
+) -> CertifyResult:
+    """Certify, disprove, or fail to decide consensus under arbitrary switching at ``h``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : float, str or Fraction
+        Sampling period, read exactly (``"0.4056"`` is 4056/10000; a float is read as the
+        decimal it prints as).
+    rho_c : float, str or Fraction
+        CT rate to certify (``dV/dt <= -2 rho_c V``); 0 asks for convergence only.
+    kappa : float, str or Fraction
+        DT factor to certify (``V(k+1) <= kappa V(k)``), ``0 < kappa <= 1``.
+    use_sdp : bool
+        Allow an SDP solve when the closed-form candidates do not suffice.
+
+    Returns
+    -------
+    CertifyResult
+        ``.verdict`` (:class:`Verdict`), ``.reason``, ``.margins``, and ``.certificate``
+        (CERTIFIED) or ``.disproof`` (DISPROVED).
+
+    Raises
+    ------
+    ArgumentError
+        ``h <= 0``, ``rho_c < 0``, ``kappa`` outside ``(0, 1]``, or not numbers.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("paper-example-1")
+    >>> r = certify(gs, "0.4056")
+    >>> r.verdict, r.certificate.h
+    (<Verdict.CERTIFIED: 'certified'>, Fraction(507, 1250))
+    >>> certify(gs, "0.82").verdict.name          # above h_nec = 0.811171
+    'DISPROVED'
+    >>> certify(GraphSet.example("path-3"), "0.6", kappa="0.16").verdict.name  # paper's k
+    'DISPROVED'
+    """
+    t0 = time.perf_counter()
+    hq = to_fraction(h, "h")
+    rq = to_fraction(rho_c, "rho_c")
+    kq = to_fraction(kappa, "kappa")
+    if hq <= 0:
+        raise ArgumentError(f"h must be > 0, got {h!r}")
+    if rq < 0:
+        raise ArgumentError(f"rho_c must be >= 0, got {rho_c!r}")
+    if not (0 < kq <= 1):
+        raise ArgumentError(f"kappa must be in (0, 1], got {kappa!r}")
+
+    def result(verdict: Verdict, reason: str, **kw: object) -> CertifyResult:
+        return CertifyResult(verdict, reason, float(hq), float(rq), float(kq), hq, rq, kq,
+                             seconds=time.perf_counter() - t0, graph_set=gs.name, **kw)
+
+    dis = spanning_tree_disproof(gs) or dt_mode_disproof(gs, hq)
+    if dis is None and (rq > 0 or kq < 1):
+        dis = rate_disproof(gs, hq, rq, kq)
+    if dis is not None:
+        return result(Verdict.DISPROVED, str(dis), disproof=dis)
+
+    lbars = list(orthonormal_reduced(gs))
+    hf, rf, kf = float(hq), float(rq), float(kq)
+    tried: list[tuple[Candidate, dict[str, float]]] = []
+    for cand in cheap_candidates(gs, h=hf):
+        margins = block_margins(lbars, gs.graph_names, cand.P, h=hf, rho=rf, kappa=kf)
+        tried.append((cand, margins))
+        if min(margins.values()) > 0:
+            res = verify_lmis(gs, hq, rq, kq, cand.rational())
+            if res.valid:
+                cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in cand.rational()),
+                                   method=cand.label, created=now())
+                return result(Verdict.CERTIFIED, f"{cand.label} proved exactly: {res.reason}",
+                              margins=margins, certificate=cert, check=res, method=cand.label)
+    best_cand, best_margins = max(tried, key=lambda cm: min(cm[1].values()))
+    if not use_sdp:
+        return result(Verdict.INCONCLUSIVE,
+                      "no closed-form candidate works and SDP is disabled (use_sdp=False)",
+                      margins=best_margins, method=best_cand.label)
+
+    prob = CQLFProblem(lbars, ct=rq > 0, dt=True)
+    out = prob.solve(h=hf, rho=rf, kappa=kf)
+    if not out.accurate:
+        return result(Verdict.INCONCLUSIVE,
+                      f"the SDP solver returned {out.status!r}: no usable candidate",
+                      margins=best_margins, method=best_cand.label, sdp_solves=1)
+    assert out.P is not None and out.margin is not None
+    margins = block_margins(lbars, gs.graph_names, out.P, h=hf, rho=rf, kappa=kf)
+    label = "SDP (Clarabel, cvxpy)"
+    if out.margin <= 0:
+        return result(
+            Verdict.INCONCLUSIVE,
+            f"no common quadratic Lyapunov function found: the best SDP margin is "
+            f"t = {out.margin:.3e} <= 0 (Clarabel). Consensus may still hold (the CQLF test "
+            f"is only sufficient for directed switching sets)",
+            margins=margins, method=label, sdp_solves=1)
+    cand = Candidate(label, out.P)
+    P_rat = cand.rational()
+    res = verify_lmis(gs, hq, rq, kq, P_rat)
+    if not res.valid:
+        return result(Verdict.INCONCLUSIVE,
+                      f"the solver's P (margin t = {out.margin:.3e}) failed the exact check: "
+                      f"{res.reason}", margins=margins, check=res, method=label, sdp_solves=1)
+    cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in P_rat), method=label,
+                       created=now())
+    return result(Verdict.CERTIFIED,
+                  f"{label} at h = {fraction_str(hq)} proved exactly: {res.reason}",
+                  margins=margins, certificate=cert, check=res, method=label, sdp_solves=1)

@@ -1,0 +1,444 @@
+"""Exact arithmetic: rationals from user input, exact positive-definiteness, exact stability.
+
+This module holds the arithmetic that proofs rest on; nothing in it calls a solver.
+Matrices are python-flint ``fmpq_mat`` / ``fmpz_mat``; numbers are :class:`fractions.Fraction`
+at the API boundary.
+
+* :func:`to_fraction` turns user input (``0.4056``, ``"0.4056"``, ``"1013/2500"``, a
+  ``Fraction``) into the exact rational the user meant.
+* :func:`is_positive_definite` decides ``X > 0`` for a rational symmetric matrix exactly.
+* :func:`is_schur_stable` decides exactly whether every root of a rational polynomial lies in
+  the open unit disk (Schur-Cohn).
+* :func:`root_enclosures` gives rigorous complex balls around the roots (arb).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from decimal import Decimal, InvalidOperation
+from fractions import Fraction
+from numbers import Rational
+
+import flint
+import numpy as np
+import scipy.linalg as sla
+
+from .errors import ArgumentError
+
+__all__ = [
+    "to_fraction",
+    "fraction_str",
+    "round_down",
+    "round_up",
+    "fmpq_matrix",
+    "dyadic_symmetric_matrix",
+    "is_positive_definite",
+    "charpoly",
+    "is_schur_stable",
+    "root_enclosures",
+    "PDCheck",
+]
+
+
+def to_fraction(value: object, name: str = "value") -> Fraction:
+    """Return the exact rational meant by ``value``.
+
+    Parameters
+    ----------
+    value : float, int, str, Fraction, Decimal or numpy scalar
+        A float is read as the decimal it prints as (``0.1`` means 1/10, not the binary
+        double nearest to it); a string may be a decimal (``"0.4056"``, ``"1e-3"``) or a
+        fraction (``"1013/2500"``).
+    name : str
+        What the value is, for error messages.
+
+    Returns
+    -------
+    Fraction
+
+    Raises
+    ------
+    ArgumentError
+        If ``value`` is not a finite real number (NaN, infinity, bool, text that is not a
+        number).
+
+    Examples
+    --------
+    >>> to_fraction(0.4056)
+    Fraction(507, 1250)
+    >>> to_fraction("1013/2500")
+    Fraction(1013, 2500)
+    >>> to_fraction("2e-3")
+    Fraction(1, 500)
+
+    Notes
+    -----
+    Floats go through ``repr`` (the shortest decimal that round-trips), which is what a
+    user typed in almost every case; pass a ``Fraction`` to mean a binary double exactly.
+    """
+    if isinstance(value, bool):
+        raise ArgumentError(f"{name} must be a number, got {value!r}")
+    if isinstance(value, Fraction):
+        return value
+    if isinstance(value, Rational):  # int, numpy ints via numbers.Rational? (ints only)
+        return Fraction(int(value.numerator), int(value.denominator))
+    if isinstance(value, np.integer):
+        return Fraction(int(value))
+    if isinstance(value, (float, np.floating)):
+        x = float(value)
+        if not math.isfinite(x):
+            raise ArgumentError(f"{name} must be finite, got {x!r}")
+        return Fraction(repr(x))
+    if isinstance(value, Decimal):
+        if not value.is_finite():
+            raise ArgumentError(f"{name} must be finite, got {value!r}")
+        return Fraction(value)
+    if isinstance(value, flint.fmpq):
+        return Fraction(int(value.p), int(value.q))
+    if isinstance(value, flint.fmpz):
+        return Fraction(int(value))
+    if isinstance(value, str):
+        text = value.strip()
+        try:
+            if "/" in text:
+                return Fraction(text)
+            d = Decimal(text)
+        except (ValueError, ZeroDivisionError, InvalidOperation):
+            raise ArgumentError(f"{name}: {value!r} is not a number") from None
+        if not d.is_finite():
+            raise ArgumentError(f"{name} must be finite, got {value!r}")
+        return Fraction(d)
+    raise ArgumentError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
+
+
+def fraction_str(x: Fraction) -> str:
+    """Write a rational as ``"p/q"`` (or ``"p"`` when it is an integer).
+
+    Examples
+    --------
+    >>> fraction_str(Fraction(1013, 2500)), fraction_str(Fraction(3))
+    ('1013/2500', '3')
+    """
+    x = Fraction(x)
+    return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
+
+
+def _short_rational(x: float, digits: int, up: bool) -> Fraction:
+    if not math.isfinite(x):
+        raise ArgumentError(f"cannot round {x!r} to a rational")
+    if x == 0:
+        return Fraction(0)
+    e = digits - 1 - math.floor(math.log10(abs(x)))
+    scale = Fraction(10) ** e
+    v = Fraction(x) * scale
+    q = math.ceil(v) if up else math.floor(v)
+    return Fraction(q) / scale
+
+
+def round_down(x: float, digits: int = 12) -> Fraction:
+    """Largest decimal with ``digits`` significant digits that is <= ``x`` (exactly).
+
+    Examples
+    --------
+    >>> round_down(0.8111702917, digits=4)
+    Fraction(8111, 10000)
+    """
+    return _short_rational(x, digits, up=False)
+
+
+def round_up(x: float, digits: int = 12) -> Fraction:
+    """Smallest decimal with ``digits`` significant digits that is >= ``x`` (exactly).
+
+    Examples
+    --------
+    >>> round_up(0.64000000001, digits=4)
+    Fraction(6401, 10000)
+    """
+    return _short_rational(x, digits, up=True)
+
+
+def fmpq_matrix(rows: Sequence[Sequence[Fraction | int]]) -> flint.fmpq_mat:
+    """An exact ``fmpq_mat`` from nested sequences of rationals.
+
+    Examples
+    --------
+    >>> fmpq_matrix([[Fraction(1, 2), 0], [0, 1]]).tolist()
+    [[1/2, 0], [0, 1]]
+    """
+    rows = [list(r) for r in rows]
+    nr = len(rows)
+    nc = len(rows[0]) if nr else 0
+    flat = []
+    for r in rows:
+        for v in r:
+            f = Fraction(v)
+            flat.append(flint.fmpq(f.numerator, f.denominator))
+    return flint.fmpq_mat(nr, nc, flat)
+
+
+def dyadic_symmetric_matrix(P: np.ndarray, bits: int = 52) -> list[list[Fraction]]:
+    """Round a float symmetric matrix to an exactly symmetric rational one.
+
+    Every entry becomes ``k / 2**e`` with one common exponent ``e`` chosen so that the
+    largest entry keeps ``bits`` significant bits; the upper triangle is mirrored, so the
+    result is symmetric exactly.
+
+    Examples
+    --------
+    >>> dyadic_symmetric_matrix(np.array([[1.0, 0.25], [0.25, 0.5]]), bits=8)
+    [[Fraction(1, 1), Fraction(1, 4)], [Fraction(1, 4), Fraction(1, 2)]]
+    """
+    P = np.asarray(P, dtype=float)
+    if P.ndim != 2 or P.shape[0] != P.shape[1] or not np.all(np.isfinite(P)):
+        raise ArgumentError("P must be a finite square matrix")
+    n = P.shape[0]
+    big = float(np.max(np.abs(P))) if n else 0.0
+    if big == 0.0:
+        return [[Fraction(0)] * n for _ in range(n)]
+    e = bits - 1 - math.frexp(big)[1]
+    denom = Fraction(2) ** e
+    out = [[Fraction(0)] * n for _ in range(n)]
+    for i in range(n):
+        for j in range(i, n):
+            v = 0.5 * (P[i, j] + P[j, i])
+            q = Fraction(round(math.ldexp(v, e))) / denom
+            out[i][j] = q
+            out[j][i] = q
+    return out
+
+
+@dataclass(frozen=True)
+class PDCheck:
+    """Outcome of an exact positive-definiteness test.
+
+    Attributes
+    ----------
+    positive_definite : bool
+        The exact answer.
+    method : str
+        ``"congruence+gershgorin"`` (a rational congruence made the matrix strictly
+        diagonally dominant) or ``"leading-minors"`` (fraction-free LU, every leading
+        principal minor checked) or ``"not-symmetric"``.
+    """
+
+    positive_definite: bool
+    method: str
+
+    def __bool__(self) -> bool:
+        return self.positive_definite
+
+
+def _as_float(X: flint.fmpq_mat) -> np.ndarray:
+    n, m = X.nrows(), X.ncols()
+    return np.array([float(v) for v in X.entries()], dtype=float).reshape(n, m)
+
+
+def _congruence_dominance(num: flint.fmpz_mat, Xf: np.ndarray) -> bool:
+    """Try to prove ``num > 0`` by an exact congruence ``U^T num U`` that is strictly
+    diagonally dominant with a positive diagonal (Gershgorin), ``U`` upper triangular with
+    a nonzero diagonal (so nonsingular). Returns False when the attempt does not succeed;
+    that says nothing about ``num``."""
+    n = Xf.shape[0]
+    scale = float(np.max(np.abs(Xf)))
+    if not np.isfinite(scale) or scale == 0.0:
+        return False
+    try:
+        C = np.linalg.cholesky(Xf / scale)
+    except np.linalg.LinAlgError:
+        return False
+    W = sla.solve_triangular(C, np.eye(n), lower=True).T  # upper triangular, W^T X W ~ I
+    if not np.all(np.isfinite(W)):
+        return False
+    exps = []
+    cols = []
+    for j in range(n):
+        colmax = float(np.max(np.abs(W[: j + 1, j])))
+        if colmax == 0.0:
+            return False
+        e = 40 - math.frexp(colmax)[1]
+        exps.append(e)
+        cols.append([int(round(math.ldexp(float(W[i, j]), e))) if i <= j else 0
+                     for i in range(n)])
+        if cols[-1][j] == 0:
+            return False
+    Wi = flint.fmpz_mat(n, n, [cols[j][i] for i in range(n) for j in range(n)])
+    Y = Wi.transpose() * num * Wi
+    # Y = D (U^T num U) D with D = diag(2^e_j); test diagonal dominance of U^T num U, i.e.
+    # Y_ii 2^-e_i > sum_{j != i} |Y_ij| 2^-e_j, scaled to integers by 2^emax.
+    emax = max(exps)
+    rows = Y.tolist()
+    for i in range(n):
+        row = rows[i]
+        diag = int(row[i]) << (emax - exps[i])
+        if diag <= 0:
+            return False
+        off = 0
+        for j in range(n):
+            if j != i:
+                off += abs(int(row[j])) << (emax - exps[j])
+        if diag <= off:
+            return False
+    return True
+
+
+def _leading_minors_positive(num: flint.fmpz_mat) -> bool:
+    n = num.nrows()
+    perm, _, _, U = num.fflu()
+    for i in range(n):
+        for j in range(n):
+            if perm[i, j] != (1 if i == j else 0):
+                return False  # a zero leading minor forced a row swap
+    # Without row swaps the pivots of fraction-free LU are the leading principal minors.
+    return all(U[i, i] > 0 for i in range(n))
+
+
+def is_positive_definite(X: flint.fmpq_mat) -> PDCheck:
+    """Decide exactly whether a rational symmetric matrix is positive definite.
+
+    Parameters
+    ----------
+    X : flint.fmpq_mat
+        Square rational matrix.
+
+    Returns
+    -------
+    PDCheck
+        Truthy iff ``X`` is symmetric and positive definite.
+
+    Examples
+    --------
+    >>> is_positive_definite(fmpq_matrix([[2, -1], [-1, 2]])).positive_definite
+    True
+    >>> is_positive_definite(fmpq_matrix([[1, 1], [1, 1]])).positive_definite
+    False
+
+    Notes
+    -----
+    First a fast proof is attempted: from a floating Cholesky factor ``C`` of ``X`` an
+    integer upper-triangular ``U ~ C^{-T}`` is formed and ``U^T X U`` is computed exactly; if
+    it is strictly diagonally dominant with positive diagonal, ``X > 0`` by Gershgorin and
+    congruence. Otherwise the answer is decided by fraction-free LU (Bareiss) over the
+    integers: ``X > 0`` iff every leading principal minor is positive (Sylvester). Both are
+    exact; floating point only chooses ``U``. Cost: O(n^3) big-integer operations in FLINT;
+    about 0.05 s at n = 100 for the fast path, 0.6 s for the fallback.
+    """
+    n = X.nrows()
+    if X.ncols() != n:
+        return PDCheck(False, "not-square")
+    if X.transpose() != X:
+        return PDCheck(False, "not-symmetric")
+    if n == 0:
+        return PDCheck(True, "empty")
+    num, den = X.numer_denom()
+    if den < 0:  # pragma: no cover - FLINT keeps denominators positive
+        num = -num
+    Xf = _as_float(X)
+    if np.all(np.isfinite(Xf)) and _congruence_dominance(num, Xf):
+        return PDCheck(True, "congruence+gershgorin")
+    return PDCheck(_leading_minors_positive(num), "leading-minors")
+
+
+def charpoly(X: flint.fmpq_mat) -> flint.fmpq_poly:
+    """Exact characteristic polynomial ``det(z I - X)`` of a rational matrix.
+
+    Examples
+    --------
+    >>> charpoly(fmpq_matrix([[2, 1], [0, 3]]))
+    x^2 + (-5)*x + 6
+    """
+    return X.charpoly()
+
+
+def _primitive(coeffs: list[Fraction]) -> list[Fraction]:
+    """Scale a rational coefficient list to coprime integers (same roots)."""
+    den = 1
+    for c in coeffs:
+        den = den * c.denominator // math.gcd(den, c.denominator)
+    ints = [int(c * den) for c in coeffs]
+    g = 0
+    for v in ints:
+        g = math.gcd(g, v)
+    if g == 0:
+        return [Fraction(0)] * len(coeffs)
+    return [Fraction(v // g) for v in ints]
+
+
+def _coeffs(p: flint.fmpq_poly | Sequence[Fraction]) -> list[Fraction]:
+    if isinstance(p, (flint.fmpq_poly, flint.fmpz_poly)):
+        return [Fraction(int(c.p), int(c.q)) if isinstance(c, flint.fmpq) else Fraction(int(c))
+                for c in p.coeffs()]
+    return [Fraction(c) for c in p]
+
+
+def is_schur_stable(p: flint.fmpq_poly | Sequence[Fraction]) -> bool:
+    """Decide exactly whether every root of a real rational polynomial has modulus < 1.
+
+    Parameters
+    ----------
+    p : flint.fmpq_poly or sequence of rationals
+        Coefficients from the constant term up (``a_0, a_1, ..., a_d``), ``a_d != 0``.
+
+    Returns
+    -------
+    bool
+        True iff all roots lie in the open unit disk. Roots on the unit circle count as
+        not stable.
+
+    Examples
+    --------
+    >>> is_schur_stable([Fraction(1, 4), 0, 1])      # z^2 + 1/4: roots +-i/2
+    True
+    >>> is_schur_stable([1, 2, 1])                   # (z + 1)^2
+    False
+
+    Notes
+    -----
+    Schur-Cohn recursion: with ``p*`` the reversed polynomial, ``p`` is Schur stable iff
+    ``|a_0| < |a_d|`` and ``(a_d p - a_0 p*) / z`` is Schur stable. Each step divides out
+    the content, so the integers stay of the size of the Schur-Cohn determinants.
+    O(d^2) big-integer operations.
+    """
+    c = _coeffs(p)
+    while c and c[-1] == 0:
+        c.pop()
+    if not c:
+        raise ArgumentError("the zero polynomial has no roots to test")
+    c = _primitive(c)
+    while len(c) > 1:
+        a0, ad = c[0], c[-1]
+        if abs(a0) >= abs(ad):
+            return False
+        rev = c[::-1]
+        t = [ad * c[i] - a0 * rev[i] for i in range(len(c))]
+        # t[0] == 0: divide by z
+        c = _primitive(t[1:])
+    return True
+
+
+def root_enclosures(p: flint.fmpq_poly | Sequence[Fraction]) -> list[flint.acb]:
+    """Rigorous complex balls, one per root (with multiplicity), of a rational polynomial.
+
+    Examples
+    --------
+    >>> balls = root_enclosures([2, -3, 1])   # (z - 1)(z - 2)
+    >>> sorted(round(float(b.real.mid()), 6) for b in balls)
+    [1.0, 2.0]
+
+    Notes
+    -----
+    FLINT's ``fmpz_poly.complex_roots`` isolates the roots with arb ball arithmetic; every
+    ball is guaranteed to contain a root. Comparisons of arb balls are True only when they
+    hold for every point of the balls, so tests built on them are rigorous.
+    """
+    c = _primitive(_coeffs(p))
+    while c and c[-1] == 0:
+        c.pop()
+    if len(c) <= 1:
+        return []
+    poly = flint.fmpz_poly([int(v) for v in c])
+    out: list[flint.acb] = []
+    for root, mult in poly.complex_roots():
+        out.extend([root] * int(mult))
+    return out

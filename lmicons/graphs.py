@@ -1,0 +1,746 @@
+"""Graph sets: validation, loading (JSON/YAML, numpy, networkx) and Laplacians.
+
+Convention (used everywhere in lmicons): ``a_ij`` is the weight with which agent ``i``
+listens to agent ``j``, i.e. the edge ``j -> i``; information flows along the arrows. The
+Laplacian is ``L = diag(A 1) - A`` so ``L 1 = 0``. In networkx terms an edge ``(u, v,
+weight=w)`` of a ``DiGraph`` means ``v`` listens to ``u`` (``a_vu = w``); an undirected
+``Graph`` gives a symmetric ``A``.
+
+Weights are kept exactly (as :class:`fractions.Fraction`): a weight written ``0.1`` in a
+file is exactly 1/10; a float in a numpy array is the binary double it holds. The exact
+weights are what certificates prove things about.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from decimal import Decimal
+from fractions import Fraction
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+import numpy as np
+import yaml
+
+from .errors import DimensionError, GraphSetError, LmiconsWarning
+
+__all__ = ["GraphSet", "SpanningTreeReport", "example_names", "example_path"]
+
+
+def _weight(value: Any, where: str) -> Fraction:
+    """Exact non-negative finite weight from a number or a numeric string."""
+    if isinstance(value, bool) or value is None:
+        raise GraphSetError(f"{where} is {value!r}: weights must be numbers")
+    if isinstance(value, Fraction):
+        w = value
+    elif isinstance(value, (int, np.integer)):
+        w = Fraction(int(value))
+    elif isinstance(value, Decimal):
+        if not value.is_finite():
+            raise GraphSetError(f"{where} is {value}: weights must be finite")
+        w = Fraction(value)
+    elif isinstance(value, (float, np.floating)):
+        x = float(value)
+        if not math.isfinite(x):
+            raise GraphSetError(f"{where} is {x}: weights must be finite")
+        w = Fraction(x)
+    elif isinstance(value, str):
+        text = value.strip()
+        try:
+            w = Fraction(text) if "/" in text else Fraction(Decimal(text))
+        except (ValueError, ArithmeticError):
+            raise GraphSetError(f"{where} is {value!r}: not a number") from None
+    else:
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            raise GraphSetError(f"{where} is {value!r}: not a number") from None
+        if not math.isfinite(x):
+            raise GraphSetError(f"{where} is {x}: weights must be finite")
+        w = Fraction(x)
+    if w < 0:
+        raise GraphSetError(f"{where} is {float(w):g}: weights must be >= 0")
+    return w
+
+
+@dataclass(frozen=True)
+class SpanningTreeReport:
+    """Whether one graph has a directed spanning tree, with the evidence.
+
+    Attributes
+    ----------
+    graph : str
+        The graph's name.
+    has_spanning_tree : bool
+    roots : tuple of str
+        Agents that reach every agent along arrows (empty when there is no spanning tree).
+    closed_groups : tuple of tuple of str
+        When there is no spanning tree: two or more groups of agents that hear nobody
+        outside their group; their disagreement never decays (a zero eigenvalue of ``L``
+        besides the one of ``1``).
+    """
+
+    graph: str
+    has_spanning_tree: bool
+    roots: tuple[str, ...] = ()
+    closed_groups: tuple[tuple[str, ...], ...] = ()
+
+    def __str__(self) -> str:
+        if self.has_spanning_tree:
+            return f"{self.graph}: has a directed spanning tree (roots: {', '.join(self.roots)})"
+        groups = "; ".join("{" + ", ".join(g) + "}" for g in self.closed_groups)
+        return f"{self.graph}: no directed spanning tree (groups that hear no one else: {groups})"
+
+
+@dataclass(frozen=True)
+class GraphSet:
+    """A finite family of weighted digraphs on the same agents (the switching topologies).
+
+    Build one with :meth:`from_adjacency`, :meth:`from_networkx`, :meth:`load` (JSON/YAML in
+    the format of DESIGN.md section 8) or :meth:`example`. The constructor validates its
+    arguments and raises :class:`~lmicons.errors.GraphSetError` naming the graph and entry.
+
+    Parameters
+    ----------
+    adjacency : tuple of tuple of tuple of Fraction
+        Exact adjacency matrices; ``adjacency[s][i][j]`` is the weight with which agent
+        ``i`` listens to agent ``j`` in graph ``s``. Diagonals must be zero.
+    graph_names : tuple of str
+    nodes : tuple of str
+    name : str
+    directed : bool
+        False when the set was given as undirected graphs (then every matrix is symmetric).
+    description : str
+
+    Examples
+    --------
+    >>> gs = GraphSet.from_adjacency([[[0, 1], [1, 0]]], names=["K2"])
+    >>> gs.n, gs.m, gs.undirected
+    (2, 1, True)
+    >>> gs.laplacians[0].tolist()
+    [[1.0, -1.0], [-1.0, 1.0]]
+    """
+
+    adjacency: tuple[tuple[tuple[Fraction, ...], ...], ...]
+    graph_names: tuple[str, ...]
+    nodes: tuple[str, ...]
+    name: str = "graph-set"
+    directed: bool = True
+    description: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        if len(self.adjacency) == 0:
+            raise GraphSetError("the graph set is empty: give at least one graph")
+        if len(self.graph_names) != len(self.adjacency):
+            raise GraphSetError(
+                f"{len(self.graph_names)} names for {len(self.adjacency)} graphs")
+        if len(set(self.graph_names)) != len(self.graph_names):
+            dup = sorted({g for g in self.graph_names if self.graph_names.count(g) > 1})
+            raise GraphSetError(f"graph names must be unique; repeated: {', '.join(dup)}")
+        if len(set(self.nodes)) != len(self.nodes):
+            dup = sorted({v for v in self.nodes if self.nodes.count(v) > 1})
+            raise GraphSetError(f"agent labels must be unique; repeated: {', '.join(dup)}")
+        n = len(self.nodes)
+        for gname, A in zip(self.graph_names, self.adjacency, strict=True):
+            if len(A) != n or any(len(row) != n for row in A):
+                raise DimensionError(f"graph {gname!r}: adjacency must be {n} x {n}")
+            for i in range(n):
+                if A[i][i] != 0:
+                    raise GraphSetError(f"graph {gname!r}: diagonal entry ({i + 1}, {i + 1}) "
+                                        "must be 0 (use from_adjacency, which drops it)")
+                for j in range(n):
+                    w = A[i][j]
+                    if not isinstance(w, Fraction):
+                        raise GraphSetError(f"graph {gname!r}: entry ({i + 1}, {j + 1}) "
+                                            "must be a Fraction")
+                    if w < 0:
+                        raise GraphSetError(f"graph {gname!r}: entry ({i + 1}, {j + 1}) is "
+                                            f"{float(w):g}: weights must be >= 0")
+            if not self.directed and any(A[i][j] != A[j][i]
+                                         for i in range(n) for j in range(i)):
+                i, j = next((i, j) for i in range(n) for j in range(i) if A[i][j] != A[j][i])
+                raise GraphSetError(
+                    f"graph {gname!r} is declared undirected but entry ({i + 1}, {j + 1}) = "
+                    f"{float(A[i][j]):g} differs from entry ({j + 1}, {i + 1}) = "
+                    f"{float(A[j][i]):g}")
+        if n < 2:
+            raise DimensionError(f"the graph set has {n} agent(s): consensus needs at least 2")
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_adjacency(
+        cls,
+        arrays: Sequence[Any] | Mapping[str, Any],
+        names: Sequence[str] | None = None,
+        directed: bool | None = None,
+        *,
+        nodes: Sequence[str] | None = None,
+        name: str = "graph-set",
+        description: str = "",
+    ) -> GraphSet:
+        """Graph set from adjacency matrices (numpy arrays or nested lists).
+
+        Parameters
+        ----------
+        arrays : sequence of array-like, or mapping name -> array-like
+            ``arrays[s][i][j]`` is the weight with which agent ``i`` listens to agent
+            ``j`` (edge ``j -> i``). Entries may be ints, floats, Fractions or numeric
+            strings such as ``"1/3"``.
+        names : sequence of str, optional
+            Graph names (default ``G1, G2, ...``, or the mapping's keys).
+        directed : bool, optional
+            ``False`` requires symmetric matrices; ``None`` (default) infers it: the set is
+            undirected when every matrix is symmetric.
+        nodes : sequence of str, optional
+            Agent labels (default ``1..n``).
+        name, description : str
+            Label and provenance of the set.
+
+        Returns
+        -------
+        GraphSet
+
+        Raises
+        ------
+        GraphSetError
+            Empty set, negative / NaN / infinite weights, asymmetric matrix declared
+            undirected, repeated names.
+        DimensionError
+            Non-square matrices, sizes that differ across the set, fewer than 2 agents.
+
+        Warns
+        -----
+        LmiconsWarning
+            For nonzero diagonal entries: they cancel in ``L`` and are dropped.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> ring = np.roll(np.eye(4), -1, axis=1)        # agent i listens to agent i+1
+        >>> gs = GraphSet.from_adjacency([ring], names=["ring"])
+        >>> gs.undirected, gs.spanning_trees()[0].has_spanning_tree
+        (False, True)
+        >>> GraphSet.from_adjacency([[[0, -1], [1, 0]]])  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        lmicons.errors.GraphSetError: graph 'G1': entry (1, 2) (agent '1' listening ... >= 0
+        """
+        if isinstance(arrays, Mapping):
+            if names is None:
+                names = [str(k) for k in arrays]
+            arrays = list(arrays.values())
+        else:
+            arrays = list(arrays)
+        if len(arrays) == 0:
+            raise GraphSetError("the graph set is empty: give at least one graph")
+        if names is None:
+            names = [f"G{s + 1}" for s in range(len(arrays))]
+        names = [str(x) for x in names]
+        if len(names) != len(arrays):
+            raise GraphSetError(f"{len(names)} names given for {len(arrays)} graphs")
+        mats: list[list[list[Any]]] = []
+        for gname, arr in zip(names, arrays, strict=True):
+            rows = _rows(arr, gname)
+            mats.append(rows)
+        n0 = len(mats[0])
+        for gname, rows in zip(names, mats, strict=True):
+            if len(rows) != n0:
+                raise DimensionError(
+                    f"graph {gname!r} has {len(rows)} agents, but graph {names[0]!r} has {n0}")
+        if nodes is None:
+            nodes = [str(i + 1) for i in range(n0)]
+        nodes = [str(v) for v in nodes]
+        if len(nodes) != n0:
+            raise DimensionError(f"{len(nodes)} agent labels given for {n0} agents")
+        exact = []
+        for gname, rows in zip(names, mats, strict=True):
+            A = []
+            for i, row in enumerate(rows):
+                out = []
+                for j, v in enumerate(row):
+                    where = (f"graph {gname!r}: entry ({i + 1}, {j + 1}) "
+                             f"(agent {nodes[i]!r} listening to agent {nodes[j]!r})")
+                    w = _weight(v, where)
+                    if i == j and w != 0:
+                        warnings.warn(
+                            f"graph {gname!r}: diagonal entry ({i + 1}, {i + 1}) = {float(w):g} "
+                            "ignored (self-loops cancel in the Laplacian)",
+                            LmiconsWarning, stacklevel=2)
+                        w = Fraction(0)
+                    out.append(w)
+                A.append(tuple(out))
+            exact.append(tuple(A))
+        symmetric = all(A[i][j] == A[j][i] for A in exact for i in range(n0) for j in range(i))
+        if directed is None:
+            directed = not symmetric
+        return cls(tuple(exact), tuple(names), tuple(nodes), name=name, directed=bool(directed),
+                   description=description)
+
+    @classmethod
+    def from_networkx(
+        cls,
+        graphs: Sequence[nx.Graph] | Mapping[str, nx.Graph],
+        names: Sequence[str] | None = None,
+        *,
+        nodes: Sequence[Any] | None = None,
+        weight: str = "weight",
+        name: str = "graph-set",
+        description: str = "",
+    ) -> GraphSet:
+        """Graph set from networkx graphs on the same agents.
+
+        Parameters
+        ----------
+        graphs : sequence of networkx graphs, or mapping name -> graph
+            In a ``DiGraph`` an edge ``u -> v`` means ``v`` listens to ``u``; a ``Graph``
+            gives symmetric weights. Multigraphs add parallel edges.
+        names : sequence of str, optional
+            Graph names (default ``G1, G2, ...``, or the graphs' ``name`` attributes, or
+            the mapping's keys).
+        nodes : sequence, optional
+            Agent order. Default: the first graph's node order; every graph must then have
+            the same node set. Given explicitly, graphs may omit isolated agents.
+        weight : str
+            Edge attribute holding the weight (missing means 1).
+
+        Returns
+        -------
+        GraphSet
+
+        Raises
+        ------
+        GraphSetError
+            Different node sets, negative or non-finite weights, mixed Graph/DiGraph.
+
+        Examples
+        --------
+        >>> import networkx as nx
+        >>> gs = GraphSet.from_networkx([nx.path_graph(3), nx.cycle_graph(3)])
+        >>> gs.graph_names, gs.nodes, gs.undirected
+        (('G1', 'G2'), ('0', '1', '2'), True)
+        >>> star = nx.DiGraph([(0, 1), (0, 2)])            # agent 0 talks to 1 and 2
+        >>> GraphSet.from_networkx([star]).adjacency_arrays[0].tolist()
+        [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
+        """
+        if isinstance(graphs, Mapping):
+            if names is None:
+                names = [str(k) for k in graphs]
+            graphs = list(graphs.values())
+        else:
+            graphs = list(graphs)
+        if len(graphs) == 0:
+            raise GraphSetError("the graph set is empty: give at least one graph")
+        if names is None:
+            names = [str(g.name) if getattr(g, "name", "") else f"G{s + 1}"
+                     for s, g in enumerate(graphs)]
+            if len(set(names)) != len(names):
+                names = [f"G{s + 1}" for s in range(len(graphs))]
+        kinds = {g.is_directed() for g in graphs}
+        if len(kinds) > 1:
+            raise GraphSetError("mix of directed and undirected networkx graphs; convert them "
+                                "to one kind (G.to_directed() keeps both directions)")
+        directed = kinds.pop()
+        if nodes is None:
+            order = list(graphs[0].nodes)
+            for gname, g in zip(names, graphs, strict=True):
+                if set(g.nodes) != set(order):
+                    missing = [v for v in order if v not in g]
+                    extra = [v for v in g.nodes if v not in set(order)]
+                    raise GraphSetError(
+                        f"graph {gname!r} has a different agent set (missing {missing}, "
+                        f"extra {extra}); pass nodes=... to fix the agent list")
+        else:
+            order = list(nodes)
+            known = set(order)
+            for gname, g in zip(names, graphs, strict=True):
+                extra = [v for v in g.nodes if v not in known]
+                if extra:
+                    raise GraphSetError(f"graph {gname!r} has agents {extra} not in nodes")
+        index = {v: k for k, v in enumerate(order)}
+        n = len(order)
+        mats = []
+        for gname, g in zip(names, graphs, strict=True):
+            A = [[Fraction(0)] * n for _ in range(n)]
+            for u, v, w in g.edges(data=weight, default=1):
+                where = f"graph {gname!r}: edge ({u!r}, {v!r}) weight"
+                wf = _weight(w, where)
+                if u == v:
+                    if wf != 0:
+                        warnings.warn(f"graph {gname!r}: self-loop at {u!r} ignored (self-loops "
+                                      "cancel in the Laplacian)", LmiconsWarning, stacklevel=2)
+                    continue
+                i, j = index[v], index[u]  # v listens to u
+                A[i][j] += wf
+                if not directed:
+                    A[j][i] += wf
+            mats.append(tuple(tuple(r) for r in A))
+        return cls(tuple(mats), tuple(str(x) for x in names), tuple(str(v) for v in order),
+                   name=name, directed=directed, description=description)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, source: str = "graph set") -> GraphSet:
+        """Graph set from the file format of DESIGN.md section 8 (already parsed).
+
+        Parameters
+        ----------
+        data : mapping
+            ``{"name", "directed", "nodes", "graphs": {name: {"edges": [[u, v, w], ...]}
+            | {"adjacency": [[...], ...]}}, "description"}``. ``nodes`` may be omitted when
+            every graph gives an adjacency matrix.
+        source : str
+            Where the data came from, for error messages.
+
+        Returns
+        -------
+        GraphSet
+
+        Raises
+        ------
+        GraphSetError
+            Missing keys, unknown agents in an edge list, repeated edges, bad weights.
+
+        Examples
+        --------
+        >>> gs = GraphSet.from_dict({"directed": True, "nodes": ["a", "b", "c"],
+        ...     "graphs": {"G": {"edges": [["a", "b"], ["b", "c", "1/2"]]}}})
+        >>> gs.adjacency[0][2][1]      # c listens to b with weight 1/2
+        Fraction(1, 2)
+        """
+        if not isinstance(data, Mapping):
+            raise GraphSetError(f"{source}: expected an object with a 'graphs' key")
+        graphs = data.get("graphs")
+        if not isinstance(graphs, Mapping) or len(graphs) == 0:
+            if isinstance(graphs, list) and graphs:
+                graphs = {f"G{s + 1}": g for s, g in enumerate(graphs)}
+            else:
+                raise GraphSetError(f"{source}: 'graphs' must be a non-empty object "
+                                    "mapping graph names to {'edges': ...} or {'adjacency': ...}")
+        directed = data.get("directed", True)
+        if not isinstance(directed, bool):
+            raise GraphSetError(f"{source}: 'directed' must be true or false")
+        nodes = data.get("nodes")
+        if nodes is not None:
+            if not isinstance(nodes, list) or not nodes:
+                raise GraphSetError(f"{source}: 'nodes' must be a non-empty list of labels")
+            nodes = [str(v) for v in nodes]
+        name = str(data.get("name", "graph-set"))
+        description = str(data.get("description", ""))
+        arrays: list[list[list[Any]]] = []
+        names: list[str] = []
+        for gname, spec in graphs.items():
+            gname = str(gname)
+            names.append(gname)
+            if not isinstance(spec, Mapping):
+                raise GraphSetError(f"{source}: graph {gname!r} must be an object with "
+                                    "'edges' or 'adjacency'")
+            if "adjacency" in spec and "edges" in spec:
+                raise GraphSetError(f"{source}: graph {gname!r} gives both 'edges' and "
+                                    "'adjacency'; give one")
+            if "adjacency" in spec:
+                arrays.append(spec["adjacency"])
+            elif "edges" in spec:
+                if nodes is None:
+                    raise GraphSetError(f"{source}: graph {gname!r} lists edges, so the set "
+                                        "needs a 'nodes' list")
+                arrays.append(_edges_to_rows(spec["edges"], nodes, gname, directed))
+            else:
+                raise GraphSetError(f"{source}: graph {gname!r} needs 'edges' or 'adjacency'")
+        if nodes is None:
+            first = arrays[0]
+            n = len(first) if isinstance(first, list) else 0
+            nodes = [str(i + 1) for i in range(n)]
+        return cls.from_adjacency(arrays, names=names, directed=directed, nodes=nodes,
+                                  name=name, description=description)
+
+    @classmethod
+    def load(cls, path: str | Path) -> GraphSet:
+        """Read a graph set from a JSON or YAML file (DESIGN.md section 8).
+
+        Numbers in the file are read exactly: ``0.1`` is 1/10; strings like ``"1/3"`` are
+        accepted as weights.
+
+        Parameters
+        ----------
+        path : str or Path
+            ``*.json``, ``*.yaml`` or ``*.yml``.
+
+        Returns
+        -------
+        GraphSet
+
+        Raises
+        ------
+        GraphSetError
+            The file is not valid JSON/YAML or not a graph set.
+        OSError
+            The file cannot be opened.
+
+        Examples
+        --------
+        >>> gs = GraphSet.load(example_path("paper-example-2"))
+        >>> gs.graph_names
+        ('a', 'b', 'c')
+        """
+        path = Path(path)
+        text = path.read_text(encoding="utf-8")
+        suffix = path.suffix.lower()
+        try:
+            if suffix in (".yaml", ".yml"):
+                data = yaml.load(text, Loader=_ExactLoader)  # noqa: S506 - safe subclass
+            else:
+                data = json.loads(text, parse_float=Decimal)
+        except (json.JSONDecodeError, yaml.YAMLError) as exc:
+            kind = "YAML" if suffix in (".yaml", ".yml") else "JSON"
+            raise GraphSetError(f"{path}: not valid {kind}: {exc}") from None
+        gs = cls.from_dict(data, source=str(path))
+        if "name" not in (data or {}):
+            gs = cls(gs.adjacency, gs.graph_names, gs.nodes, name=path.stem,
+                     directed=gs.directed, description=gs.description)
+        return gs
+
+    @classmethod
+    def example(cls, name: str) -> GraphSet:
+        """A built-in example graph set, by file stem (see :func:`example_names`).
+
+        Examples
+        --------
+        >>> GraphSet.example("path-3").graph_names
+        ('P3',)
+        """
+        return cls.load(example_path(name))
+
+    # ------------------------------------------------------------------ views
+    @property
+    def n(self) -> int:
+        """Number of agents."""
+        return len(self.nodes)
+
+    @property
+    def m(self) -> int:
+        """Number of graphs."""
+        return len(self.adjacency)
+
+    @cached_property
+    def undirected(self) -> bool:
+        """True when every adjacency matrix is symmetric (the paper's Theorems 1 and 3)."""
+        return all(A[i][j] == A[j][i] for A in self.adjacency
+                   for i in range(self.n) for j in range(i))
+
+    @cached_property
+    def adjacency_arrays(self) -> tuple[np.ndarray, ...]:
+        """Float adjacency matrices (read-only numpy arrays)."""
+        out = []
+        for A in self.adjacency:
+            a = np.array([[float(w) for w in row] for row in A], dtype=float)
+            a.setflags(write=False)
+            out.append(a)
+        return tuple(out)
+
+    @cached_property
+    def laplacians(self) -> tuple[np.ndarray, ...]:
+        """Float Laplacians ``L_s = diag(A_s 1) - A_s``."""
+        out = []
+        for a in self.adjacency_arrays:
+            L = np.diag(a.sum(axis=1)) - a
+            L.setflags(write=False)
+            out.append(L)
+        return tuple(out)
+
+    @cached_property
+    def exact_laplacians(self) -> tuple[tuple[tuple[Fraction, ...], ...], ...]:
+        """Exact Laplacians as nested tuples of Fractions."""
+        out = []
+        n = self.n
+        for A in self.adjacency:
+            rows = []
+            for i in range(n):
+                d = sum(A[i], Fraction(0))
+                rows.append(tuple((d if i == j else Fraction(0)) - A[i][j] for j in range(n)))
+            out.append(tuple(rows))
+        return tuple(out)
+
+    @cached_property
+    def out_degrees(self) -> tuple[np.ndarray, ...]:
+        """In-weight ``d_ii = sum_j a_ij`` of every agent, per graph (the paper's degree)."""
+        return tuple(a.sum(axis=1) for a in self.adjacency_arrays)
+
+    def spanning_trees(self) -> tuple[SpanningTreeReport, ...]:
+        """Per graph: does it have a directed spanning tree (some root reaches every agent)?
+
+        Returns
+        -------
+        tuple of SpanningTreeReport
+
+        Examples
+        --------
+        >>> gs = GraphSet.from_adjacency([[[0, 0, 0], [1, 0, 0], [0, 0, 0]]])
+        >>> print(gs.spanning_trees()[0])
+        G1: no directed spanning tree (groups that hear no one else: {1}; {3})
+
+        Notes
+        -----
+        The condensation of the information-flow digraph (edge ``j -> i`` when
+        ``a_ij > 0``) has a spanning tree iff it has exactly one source component; those
+        agents are the roots. O(n^2) per graph with networkx.
+        """
+        return tuple(self._spanning_tree(s) for s in range(self.m))
+
+    @cached_property
+    def has_spanning_trees(self) -> bool:
+        """True when every graph of the set has a directed spanning tree."""
+        return all(r.has_spanning_tree for r in self.spanning_trees())
+
+    def _spanning_tree(self, s: int) -> SpanningTreeReport:
+        A = self.adjacency[s]
+        g = nx.DiGraph()
+        g.add_nodes_from(range(self.n))
+        g.add_edges_from((j, i) for i in range(self.n) for j in range(self.n)
+                         if i != j and A[i][j] > 0)
+        cond = nx.condensation(g)
+        sources = [c for c in cond.nodes if cond.in_degree(c) == 0]
+        groups = [tuple(self.nodes[v] for v in sorted(cond.nodes[c]["members"]))
+                  for c in sources]
+        groups.sort(key=lambda grp: self.nodes.index(grp[0]))
+        if len(sources) == 1:
+            return SpanningTreeReport(self.graph_names[s], True, roots=groups[0])
+        return SpanningTreeReport(self.graph_names[s], False, closed_groups=tuple(groups))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The file format of DESIGN.md section 8, with exact weights as strings.
+
+        Examples
+        --------
+        >>> d = GraphSet.from_adjacency([[[0, "1/3"], ["1/3", 0]]], name="k2").to_dict()
+        >>> d["graphs"]["G1"]["adjacency"]
+        [['0', '1/3'], ['1/3', '0']]
+        """
+        def s(w: Fraction) -> str:
+            return str(w.numerator) if w.denominator == 1 else f"{w.numerator}/{w.denominator}"
+
+        out: dict[str, Any] = {"name": self.name}
+        if self.description:
+            out["description"] = self.description
+        out["directed"] = self.directed
+        out["nodes"] = list(self.nodes)
+        out["graphs"] = {g: {"adjacency": [[s(w) for w in row] for row in A]}
+                         for g, A in zip(self.graph_names, self.adjacency, strict=True)}
+        return out
+
+    def __str__(self) -> str:
+        kind = "undirected" if self.undirected else "directed"
+        return (f"GraphSet {self.name!r}: {self.m} {kind} graph(s) "
+                f"({', '.join(self.graph_names)}) on {self.n} agents")
+
+
+def _rows(arr: Any, gname: str) -> list[list[Any]]:
+    """Nested lists from an array-like, checking it is a square 2-D table."""
+    if isinstance(arr, np.ndarray):
+        if arr.ndim != 2:
+            raise DimensionError(f"graph {gname!r}: adjacency must be 2-D, got {arr.ndim}-D")
+        rows = arr.tolist()
+    elif isinstance(arr, Sequence) and not isinstance(arr, (str, bytes)):
+        rows = []
+        for r in arr:
+            if isinstance(r, np.ndarray):
+                rows.append(r.tolist())
+            elif isinstance(r, Sequence) and not isinstance(r, (str, bytes)):
+                rows.append(list(r))
+            else:
+                raise DimensionError(f"graph {gname!r}: adjacency must be a 2-D table of "
+                                     "numbers")
+    else:
+        raise DimensionError(f"graph {gname!r}: adjacency must be a 2-D table of numbers, got "
+                             f"{type(arr).__name__}")
+    n = len(rows)
+    for i, r in enumerate(rows):
+        if len(r) != n:
+            raise DimensionError(f"graph {gname!r}: adjacency is not square (row {i + 1} has "
+                                 f"{len(r)} entries, there are {n} rows)")
+    return rows
+
+
+def _edges_to_rows(edges: Any, nodes: list[str], gname: str, directed: bool) -> list[list[Any]]:
+    if not isinstance(edges, list):
+        raise GraphSetError(f"graph {gname!r}: 'edges' must be a list of [u, v] or [u, v, w]")
+    index = {v: k for k, v in enumerate(nodes)}
+    n = len(nodes)
+    rows: list[list[Any]] = [[0] * n for _ in range(n)]
+    seen: set[tuple[int, int]] = set()
+    for e in edges:
+        if not isinstance(e, list) or len(e) not in (2, 3):
+            raise GraphSetError(f"graph {gname!r}: edge {e!r} must be [u, v] or [u, v, w]")
+        u, v = str(e[0]), str(e[1])
+        for label in (u, v):
+            if label not in index:
+                raise GraphSetError(f"graph {gname!r}: edge {e!r} names unknown agent "
+                                    f"{label!r} (agents: {', '.join(nodes)})")
+        w = e[2] if len(e) == 3 else 1
+        _weight(w, f"graph {gname!r}: edge {e!r} weight")
+        i, j = index[v], index[u]  # v listens to u
+        key = (i, j) if directed else (min(i, j), max(i, j))
+        if key in seen:
+            raise GraphSetError(f"graph {gname!r}: edge {e!r} is listed twice")
+        seen.add(key)
+        if i == j:
+            rows[i][i] = w  # from_adjacency warns and drops it
+            continue
+        rows[i][j] = w
+        if not directed:
+            rows[j][i] = w
+    return rows
+
+
+class _ExactLoader(yaml.SafeLoader):
+    """Safe YAML loader that reads floats as exact decimals."""
+
+
+def _exact_float(loader: yaml.SafeLoader, node: yaml.Node) -> Any:
+    text = loader.construct_scalar(node)
+    t = str(text).replace("_", "").lower()
+    if t in (".nan", ".inf", "+.inf", "-.inf"):
+        return float(t.replace(".", ""))  # rejected later with a clear message
+    return Decimal(t)
+
+
+_ExactLoader.add_constructor("tag:yaml.org,2002:float", _exact_float)
+
+
+def example_names() -> list[str]:
+    """Names of the built-in example graph sets.
+
+    Examples
+    --------
+    >>> "paper-example-1" in example_names()
+    True
+    """
+    root = resources.files("lmicons") / "examples"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".json"))
+
+
+def example_path(name: str) -> Path:
+    """Path of a built-in example by name (file stem), e.g. ``"paper-example-1"``.
+
+    Raises
+    ------
+    GraphSetError
+        If there is no such example.
+
+    Examples
+    --------
+    >>> example_path("path-3").name
+    'path-3.json'
+    """
+    root = resources.files("lmicons") / "examples"
+    p = root / f"{name}.json"
+    if not p.is_file():
+        raise GraphSetError(f"no built-in example {name!r}; examples: "
+                            f"{', '.join(example_names())}")
+    return Path(str(p))
+

@@ -1,0 +1,340 @@
+"""The common-quadratic-Lyapunov LMIs (cvxpy model) and the one seam to the SDP solver.
+
+The LMIs of DESIGN.md section 3, in the orthonormal basis, for every graph ``s``:
+
+* CT block ``Lbar_s^T P + P Lbar_s - 2 rho P > 0``;
+* DT block ``(kappa P - A_s^T P A_s) / h = c P + Lbar_s^T P + P Lbar_s - h Lbar_s^T P Lbar_s > 0``
+  with ``A_s = I - h Lbar_s`` and ``c = (kappa - 1) / h`` (the same inequality divided by
+  ``h > 0``; this form is affine in the parameters ``h`` and ``c`` and stays well scaled
+  for small ``h``).
+
+They are written once, in :func:`ct_block` and :func:`dt_block`, as matrix expressions that
+work both on cvxpy variables (to declare the model) and on numpy arrays (to evaluate margins
+and the normalizers of the searches).
+
+:class:`CQLFProblem` declares, once per graph set and block layout, the well-centred problem
+
+    maximise t  subject to  block_i(P) >= t N_i  (every block),
+                            P >= t N_P,  trace(P) = n - 1,
+
+with cvxpy Parameters for ``h``, ``rho``, ``c`` and the normalizers ``N_i`` (DPP, so
+re-solving skips compilation). Plain margins use ``N = I``; the searches' scaled Dinkelbach
+steps use the derivative of each block with respect to the searched level at the previous
+iterate. A candidate with ``t > 0`` is only a proposal: :mod:`lmicons.verify` decides.
+
+:func:`solve_sdp` is the only function that talks to the solver (Clarabel).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+
+__all__ = ["CQLFProblem", "SolveOutcome", "block_margins", "ct_block", "dt_block", "solve_sdp",
+           "solver_settings"]
+
+
+# ---------------------------------------------------------------------------- the LMIs
+def ct_block(Lb: Any, P: Any, rho: Any) -> Any:
+    """CT Lyapunov block ``Lbar^T P + P Lbar - 2 rho P`` (``> 0``: ``dV/dt <= -2 rho V``).
+
+    Works for numpy arrays and cvxpy expressions alike.
+
+    Examples
+    --------
+    >>> ct_block(np.array([[2.0]]), np.array([[1.0]]), 0.5).tolist()
+    [[3.0]]
+    """
+    return Lb.T @ P + P @ Lb - 2 * rho * P
+
+
+def dt_block(Lb: Any, P: Any, h: Any, c: Any) -> Any:
+    """DT Lyapunov block divided by ``h``: ``c P + Lbar^T P + P Lbar - h Lbar^T P Lbar``.
+
+    Equals ``(kappa P - A^T P A) / h`` with ``A = I - h Lbar`` and ``c = (kappa - 1) / h``
+    (``> 0``: ``V(k+1) <= kappa V(k)``).
+
+    Examples
+    --------
+    >>> Lb, P, h, kappa = np.array([[3.0]]), np.array([[1.0]]), 0.6, 0.7
+    >>> A = 1 - h * 3.0
+    >>> bool(np.isclose(dt_block(Lb, P, h, (kappa - 1) / h)[0, 0], (kappa - A * A) / h))
+    True
+    """
+    return c * P + Lb.T @ P + P @ Lb - h * (Lb.T @ P @ Lb)
+
+
+def _d_ct(Lb: np.ndarray, P: np.ndarray, wrt: str) -> np.ndarray | None:
+    """Partial derivative of :func:`ct_block` with respect to a parameter."""
+    return -2.0 * P if wrt == "rho" else None
+
+
+def _d_dt(Lb: np.ndarray, P: np.ndarray, wrt: str) -> np.ndarray | None:
+    """Partial derivative of :func:`dt_block` with respect to a parameter."""
+    if wrt == "h":
+        return -(Lb.T @ P @ Lb)
+    if wrt == "c":
+        return P
+    return None
+
+
+def _sym(X: Any) -> Any:
+    return 0.5 * (X + X.T)
+
+
+def block_margins(lbars: Sequence[np.ndarray], names: Sequence[str], P: np.ndarray, *,
+                  h: float, rho: float = 0.0, kappa: float = 1.0) -> dict[str, float]:
+    """Smallest eigenvalue of every LMI of DESIGN.md section 3 at a numeric ``P``.
+
+    Keys ``"P"``, ``"CT <graph>"`` (``Lbar^T P + P Lbar - 2 rho P``) and ``"DT <graph>"``
+    (``kappa P - A^T P A``); ``P`` is normalized to ``trace P = n - 1`` first. Floating
+    point: for reporting and screening only.
+
+    Examples
+    --------
+    >>> m = block_margins([np.diag([1.0, 3.0])], ["P3"], np.eye(2), h=0.6, kappa=0.7)
+    >>> {k: round(v, 12) for k, v in m.items()}
+    {'P': 1.0, 'CT P3': 2.0, 'DT P3': 0.06}
+    """
+    P = _sym(np.asarray(P, dtype=float))
+    P = P * (P.shape[0] / np.trace(P))
+    out = {"P": float(np.linalg.eigvalsh(P)[0])}
+    for name, L in zip(names, lbars, strict=True):
+        out[f"CT {name}"] = float(np.linalg.eigvalsh(_sym(ct_block(L, P, rho)))[0])
+    for name, L in zip(names, lbars, strict=True):
+        blk = h * _sym(dt_block(L, P, h, (kappa - 1.0) / h))
+        out[f"DT {name}"] = float(np.linalg.eigvalsh(blk)[0])
+    return out
+
+
+# ---------------------------------------------------------------------------- solver seam
+_FAER: bool | None = None
+
+
+def _faer_available() -> bool:
+    """Whether the installed Clarabel accepts ``direct_solve_method='faer'`` (probed once)."""
+    global _FAER
+    if _FAER is None:
+        x = cp.Variable()
+        probe = cp.Problem(cp.Minimize(x), [x >= 1])
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                probe.solve(solver=cp.CLARABEL, direct_solve_method="faer")
+            _FAER = probe.status == cp.OPTIMAL
+        except Exception:  # noqa: BLE001 - any failure means: do not use faer
+            _FAER = False
+    return _FAER
+
+
+def solver_settings() -> dict[str, Any]:
+    """The Clarabel settings lmicons uses (after probing for the faer backend).
+
+    ``static_regularization_constant = 1e-6`` was measured here to turn most near-boundary
+    ``AlmostSolved`` (inaccurate) answers of the faer backend into ``Solved`` at no cost.
+
+    Examples
+    --------
+    >>> sorted(solver_settings())
+    ['direct_solve_method', 'static_regularization_constant']
+    """
+    return {"direct_solve_method": "faer" if _faer_available() else "qdldl",
+            "static_regularization_constant": 1e-6}
+
+
+def solve_sdp(problem: cp.Problem, **overrides: Any) -> str:
+    """Solve a cvxpy problem with Clarabel; return cvxpy's status string.
+
+    Solver errors are caught and returned as ``"solver_error"``: a failed solve is an answer
+    ("no information"), not an exception.
+
+    Examples
+    --------
+    >>> x = cp.Variable()
+    >>> solve_sdp(cp.Problem(cp.Minimize(x), [x >= 2]))
+    'optimal'
+    """
+    opts = solver_settings()
+    opts.update(overrides)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # inaccurate statuses are reported, not warned
+            problem.solve(solver=cp.CLARABEL, **opts)
+    except Exception:  # noqa: BLE001 - any solver failure is "no answer", never a crash
+        return "solver_error"
+    return str(problem.status)
+
+
+# ---------------------------------------------------------------------------- the model
+@dataclass(frozen=True)
+class SolveOutcome:
+    """One SDP solve.
+
+    Attributes
+    ----------
+    status : str
+        cvxpy's status (``"optimal"``, ``"optimal_inaccurate"``, ``"infeasible"``, ...,
+        ``"solver_error"``). Only ``"optimal"`` counts as an answer.
+    margin : float or None
+        The optimal ``t`` (its sign is what matters: ``t > 0`` means every block is
+        positive definite at the returned ``P``).
+    P : numpy.ndarray or None
+        The candidate in the orthonormal basis, symmetric, ``trace P = n - 1``.
+    seconds : float
+    """
+
+    status: str
+    margin: float | None
+    P: np.ndarray | None = field(repr=False)
+    seconds: float
+
+    @property
+    def accurate(self) -> bool:
+        """True when the solver reports full accuracy (``status == "optimal"``)."""
+        return self.status == "optimal" and self.margin is not None and self.P is not None
+
+
+class CQLFProblem:
+    """The CQLF margin problem for a graph set, declared once and re-solved.
+
+    Parameters
+    ----------
+    lbars : sequence of numpy arrays
+        Reduced generators ``Lbar_s`` (orthonormal basis).
+    ct : bool
+        Include the CT blocks.
+    dt : bool
+        Include the DT blocks.
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> from lmicons.subspace import orthonormal_reduced
+    >>> prob = CQLFProblem(orthonormal_reduced(GraphSet.example("path-3")), ct=False, dt=True)
+    >>> out = prob.solve(h=0.6)
+    >>> out.status, out.margin > 0
+    ('optimal', True)
+
+    Notes
+    -----
+    The generators are scaled by ``sigma = max_s ||Lbar_s||_2`` inside the model (``h`` by
+    ``sigma``, rates by ``1/sigma``); without it Clarabel fails numerically from about
+    n = 30. Per solve the cost is dominated by Clarabel's KKT factorisation with dense PSD
+    blocks: about 2 s at n = 30, m = 3 on 2 cores.
+    """
+
+    def __init__(self, lbars: Sequence[np.ndarray], *, ct: bool, dt: bool) -> None:
+        if not (ct or dt):
+            raise ValueError("a CQLF problem needs CT or DT blocks")
+        lbars = [np.asarray(L, dtype=float) for L in lbars]
+        self.k = lbars[0].shape[0]
+        self.sigma = max(float(np.linalg.norm(L, 2)) for L in lbars) or 1.0
+        self.lbars = [L / self.sigma for L in lbars]  # scaled generators
+        self.ct, self.dt = ct, dt
+        k = self.k
+        self._P = cp.Variable((k, k), symmetric=True)
+        self._t = cp.Variable()
+        self._h = cp.Parameter(nonneg=True, value=0.0)
+        self._rho = cp.Parameter(value=0.0)
+        self._c = cp.Parameter(value=0.0)
+        self._NP = cp.Parameter((k, k), symmetric=True, value=np.zeros((k, k)))
+        def normalizers(on: bool) -> list[cp.Parameter]:
+            return [cp.Parameter((k, k), symmetric=True, value=np.eye(k))
+                    for _ in lbars] if on else []
+
+        self._Nct, self._Ndt = normalizers(ct), normalizers(dt)
+        cons = [cp.trace(self._P) == k, self._P >> self._t * self._NP]
+        for L, N in zip(self.lbars, self._Nct, strict=False):
+            cons.append(_sym(ct_block(L, self._P, self._rho)) >> self._t * N)
+        for L, N in zip(self.lbars, self._Ndt, strict=False):
+            cons.append(_sym(dt_block(L, self._P, self._h, self._c)) >> self._t * N)
+        self.problem = cp.Problem(cp.Maximize(self._t), cons)
+        self.solves = 0
+
+    # -- parameter handling (unscaled values in, scaled values into the model)
+    def _set_levels(self, h: float | None, rho: float, kappa: float) -> dict[str, float]:
+        if self.dt and (h is None or h <= 0):
+            raise ValueError("DT blocks need h > 0")
+        hs = 0.0 if h is None else h * self.sigma
+        cs = 0.0 if h is None else (kappa - 1.0) / h / self.sigma
+        rs = rho / self.sigma
+        self._h.value, self._c.value, self._rho.value = hs, cs, rs
+        return {"h": hs, "c": cs, "rho": rs}
+
+    def blocks(self, P: np.ndarray, *, h: float | None = None, rho: float = 0.0,
+               kappa: float = 1.0) -> list[np.ndarray]:
+        """The LMI blocks of the model evaluated at a numeric ``P`` (scaled units).
+
+        Order: CT blocks (if any), then DT blocks (if any), one per graph.
+        """
+        p = self._set_levels(h, rho, kappa)
+        out = []
+        if self.ct:
+            out += [_sym(ct_block(L, P, p["rho"])) for L in self.lbars]
+        if self.dt:
+            out += [_sym(dt_block(L, P, p["h"], p["c"])) for L in self.lbars]
+        return out
+
+    def solve(self, *, h: float | None = None, rho: float = 0.0, kappa: float = 1.0,
+              center: np.ndarray | None = None,
+              d_level: dict[str, float] | None = None) -> SolveOutcome:
+        """Solve the margin problem at the given levels.
+
+        Parameters
+        ----------
+        h, rho, kappa : float
+            The certificate's levels (``h`` needed with DT blocks).
+        center : numpy.ndarray, optional
+            Previous iterate ``P_k``. Without it every normalizer is ``I`` (plain margin,
+            also ``P >= t I``). With it, the scaled Dinkelbach normalizers are used: a block
+            that depends on the searched level gets ``-d block / d level`` at ``P_k``, a
+            block that does not gets its own value at ``P_k``; and ``P >= 0``.
+        d_level : dict, optional
+            Derivatives of the unscaled parameters ``h``, ``rho``, ``c`` with respect to
+            the searched level (needed with ``center``).
+
+        Returns
+        -------
+        SolveOutcome
+        """
+        k = self.k
+        p = self._set_levels(h, rho, kappa)
+        if center is None:
+            self._NP.value = np.eye(k)
+            for N in self._Nct + self._Ndt:
+                N.value = np.eye(k)
+        else:
+            Pk = _sym(np.asarray(center, dtype=float))
+            Pk = Pk * (k / np.trace(Pk))
+            d = d_level or {}
+            # scaled derivatives: h_s = sigma h, rho_s = rho / sigma, c_s = c / sigma
+            ds = {"h": d.get("h", 0.0) * self.sigma, "rho": d.get("rho", 0.0) / self.sigma,
+                  "c": d.get("c", 0.0) / self.sigma}
+            norms = []
+            for L in self.lbars if self.ct else []:
+                D = ds["rho"] * _d_ct(L, Pk, "rho")
+                norms.append(-D if ds["rho"] != 0 else _sym(ct_block(L, Pk, p["rho"])))
+            for L in self.lbars if self.dt else []:
+                D = ds["h"] * _d_dt(L, Pk, "h") + ds["c"] * _d_dt(L, Pk, "c")
+                moving = ds["h"] != 0 or ds["c"] != 0
+                norms.append(-D if moving else _sym(dt_block(L, Pk, p["h"], p["c"])))
+            scale = max(float(np.linalg.norm(N, 2)) for N in norms) or 1.0
+            for par, N in zip(self._Nct + self._Ndt, norms, strict=True):
+                par.value = _sym(N) / scale
+            self._NP.value = np.zeros((k, k))
+        t0 = time.perf_counter()
+        status = solve_sdp(self.problem)
+        seconds = time.perf_counter() - t0
+        self.solves += 1
+        P = self._P.value
+        t = self._t.value
+        if P is None or t is None or not np.all(np.isfinite(P)):
+            return SolveOutcome(status, None, None, seconds)
+        P = _sym(np.asarray(P, dtype=float))
+        return SolveOutcome(status, float(t), P, seconds)

@@ -1,0 +1,721 @@
+"""Searches: the largest certified ``h`` and the best certified decay rates at ``h``.
+
+All searches share one engine over a *level* ``theta`` (``h``, ``rho_c``, ``-kappa`` or
+``alpha``), following DESIGN.md section 4:
+
+1. **Cheap candidates first** (no SDP): ``P = I`` (optimal for undirected sets) and, for one
+   digraph, ``P = (V V^*)^{-1}`` from the eigenvectors and the commuting construction (a CT
+   then a DT Lyapunov equation, python-control). Each ``P`` certifies its *own* level,
+   computed by generalized symmetric eigenproblems (e.g.
+   ``h_P = min_s lambda_min(Lbar_s^T P + P Lbar_s, Lbar_s^T P Lbar_s)``). If that reaches the
+   mode-wise limit (``h_nec``, ...) within ``rtol``, no SDP is solved.
+2. **Probe at the limit**: one SDP at ``limit (1 - rtol/2)`` settles most random sets.
+3. **Scaled Dinkelbach steps** at ``theta_k = theta(P_k)``: maximise ``t`` subject to
+   ``block(P; theta_k) >= t (-d block / d theta)(P_k)``; then *jump* to the new ``P``'s own
+   level. When the steps shrink geometrically an Aitken-extrapolated level is probed (a
+   feasible answer jumps further; an infeasible one lowers the upper end).
+4. **Bracket**: a solve just above the best level that comes back infeasible gives ``hi``.
+
+Solver statuses other than ``optimal`` count as "no information at this step". Whatever the
+solver says, nothing is *certified* until :func:`lmicons.verify.verify_lmis` proves the
+rounded rational certificate exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+
+import control
+import numpy as np
+import scipy.linalg as sla
+
+from .bounds import analytic_bounds
+from .certificate import (
+    Certificate,
+    DecayRateResult,
+    MaxHResult,
+    SearchStep,
+    Verdict,
+    _float_below,
+    now,
+)
+from .disproof import dt_mode_disproof, spanning_tree_disproof
+from .errors import ArgumentError
+from .exact import dyadic_symmetric_matrix, round_down, round_up, to_fraction
+from .graphs import GraphSet
+from .lmi import CQLFProblem
+from .subspace import identity_rational, orth_to_rational, orthonormal_reduced
+from .verify import CheckResult, verify_lmis
+
+__all__ = ["max_certified_h", "max_decay_rate", "own_h", "own_rates", "cheap_candidates",
+           "Candidate"]
+
+Progress = Callable[[SearchStep], None]
+
+# A margin below this (after normalisation) is read as "infeasible at this level";
+# between it and +_CONVERGED the solver's answer is treated as "at the boundary".
+_INFEASIBLE = -1e-8
+_CONVERGED = 1e-9
+
+
+# ---------------------------------------------------------------------------- candidates
+@dataclass(frozen=True)
+class Candidate:
+    """A proposed Lyapunov matrix.
+
+    Attributes
+    ----------
+    label : str
+        Where it came from (``"P = I"``, ``"SDP"``, ...).
+    P : numpy.ndarray
+        Orthonormal basis, symmetric, ``trace P = n - 1``.
+    exact : tuple or None
+        The same ``P`` in the rational basis when it is known exactly (``P = I`` is
+        ``I - J/n``); otherwise it is rounded to 52 bits for the exact check.
+    """
+
+    label: str
+    P: np.ndarray
+    exact: tuple[tuple[Fraction, ...], ...] | None = None
+
+    def rational(self) -> list[list[Fraction]]:
+        if self.exact is not None:
+            return [list(r) for r in self.exact]
+        return dyadic_symmetric_matrix(orth_to_rational(self.P), bits=52)
+
+
+def _normalized(P: np.ndarray) -> np.ndarray:
+    P = 0.5 * (P + P.T)
+    return P * (P.shape[0] / np.trace(P))
+
+
+def cheap_candidates(gs: GraphSet, h: float | None = None) -> list[Candidate]:
+    """Lyapunov candidates that need no SDP.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : float, optional
+        Sampling period for the commuting construction (one digraph only).
+
+    Returns
+    -------
+    list of Candidate
+        ``P = I``; for one digraph also the eigenvector construction (when ``Lbar`` is
+        diagonalizable with a well-conditioned basis) and the commuting construction.
+
+    Examples
+    --------
+    >>> [c.label for c in cheap_candidates(GraphSet.example("paper-example-1"), h=0.4)]
+    ['P = I', 'P = (V V*)^-1 (eigenvectors)', 'commuting construction (lyap, dlyap)']
+
+    Notes
+    -----
+    Commuting construction: ``P1`` solves ``Lbar^T P1 + P1 Lbar = I`` and ``P`` solves
+    ``A^T P A - P + P1 = 0`` with ``A = I - h Lbar``; since ``A`` commutes with ``Lbar``,
+    ``P = sum_k (A^T)^k P1 A^k`` satisfies both LMIs (paper Theorem 2). O(n^3).
+    """
+    n, k = gs.n, gs.n - 1
+    ident = tuple(tuple(r) for r in identity_rational(n))
+    out = [Candidate("P = I", np.eye(k), ident)]
+    if gs.m != 1 or not gs.has_spanning_trees:
+        return out
+    Lb = orthonormal_reduced(gs)[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            _, V = np.linalg.eig(Lb)
+            if np.linalg.cond(V) < 1e8:
+                Vi = np.linalg.inv(V)
+                P = (Vi.conj().T @ Vi).real
+                if np.all(np.isfinite(P)):
+                    out.append(Candidate("P = (V V*)^-1 (eigenvectors)", _normalized(P)))
+        except np.linalg.LinAlgError:
+            pass
+        if h is not None and h > 0:
+            try:
+                P1 = control.lyap(-Lb.T, np.eye(k))
+                A = np.eye(k) - h * Lb
+                P = control.dlyap(A.T, _normalized(P1))
+                if np.all(np.isfinite(P)):
+                    out.append(Candidate("commuting construction (lyap, dlyap)", _normalized(P)))
+            except Exception:  # noqa: BLE001 - a failed Lyapunov solve just gives no candidate
+                pass
+    return out
+
+
+# ---------------------------------------------------------------------------- own levels
+def _pd(P: np.ndarray) -> bool:
+    try:
+        np.linalg.cholesky(P)
+        return True
+    except np.linalg.LinAlgError:
+        return False
+
+
+def _gev_min(F: np.ndarray, G: np.ndarray) -> float:
+    """lambda_min(F, G) for symmetric F and G > 0; -inf if G is not numerically > 0."""
+    try:
+        w = sla.eigh(0.5 * (F + F.T), 0.5 * (G + G.T), eigvals_only=True, subset_by_index=[0, 0])
+    except (np.linalg.LinAlgError, ValueError):
+        return -math.inf
+    v = float(w[0])
+    return v if math.isfinite(v) else -math.inf
+
+
+def own_h(P: np.ndarray, lbars: list[np.ndarray]) -> float:
+    """The largest ``h`` a given ``P`` certifies (rate 0): ``min_s lambda_min(F_s, G_s)``.
+
+    ``F_s = Lbar_s^T P + P Lbar_s``, ``G_s = Lbar_s^T P Lbar_s``; ``P`` certifies every
+    ``h < own_h``. Returns ``-inf`` (or a value <= 0) when ``P`` certifies nothing.
+
+    Examples
+    --------
+    >>> lbars = list(orthonormal_reduced(GraphSet.example("path-3")))
+    >>> round(own_h(np.eye(2), lbars), 12)       # 2 / lambda_max
+    0.666666666667
+    """
+    if not _pd(P):
+        return -math.inf
+    return min(_gev_min(L.T @ P + P @ L, L.T @ P @ L) for L in lbars)
+
+
+def own_rates(P: np.ndarray, lbars: list[np.ndarray], h: float) -> tuple[float, float]:
+    """The rates ``(rho_c, kappa)`` a given ``P`` certifies at ``h`` (as suprema/infima).
+
+    ``rho_P = min_s lambda_min(F_s, 2P)`` and ``kappa_P = max_s lambda_max(A_s^T P A_s, P)``.
+
+    Examples
+    --------
+    >>> lbars = list(orthonormal_reduced(GraphSet.example("path-3")))
+    >>> [round(x, 12) for x in own_rates(np.eye(2), lbars, 0.6)]
+    [1.0, 0.64]
+    """
+    if not _pd(P):
+        return -math.inf, math.inf
+    k = P.shape[0]
+    rho = min(_gev_min(L.T @ P + P @ L, 2 * P) for L in lbars)
+    kap = -min(_gev_min(-(np.eye(k) - h * L).T @ P @ (np.eye(k) - h * L), P) for L in lbars)
+    return rho, kap
+
+
+# ---------------------------------------------------------------------------- families
+class _Family:
+    """A one-parameter family of CQLF conditions: maximise the level theta."""
+
+    name = ""
+    limit_basis = "limit"
+
+    def __init__(self, gs: GraphSet, lbars: list[np.ndarray],
+                 make_problem: Callable[[], CQLFProblem], limit: float, base: float) -> None:
+        self.gs, self.lbars = gs, lbars
+        self._make = make_problem
+        self._problem: CQLFProblem | None = None
+        self.limit, self.base = limit, base
+
+    @property
+    def problem(self) -> CQLFProblem:
+        if self._problem is None:
+            self._problem = self._make()
+        return self._problem
+
+    def value(self, P: np.ndarray) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def levels(self, theta: float) -> dict[str, float]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def dlevels(self, theta: float) -> dict[str, float]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def exact_levels(self, theta: float, P: np.ndarray, slack: float
+                     ) -> tuple[Fraction, Fraction, Fraction]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+class _HFamily(_Family):
+    name = "h"
+    limit_basis = "h_nec"
+
+    def value(self, P: np.ndarray) -> float:
+        return own_h(P, self.lbars)
+
+    def levels(self, theta: float) -> dict[str, float]:
+        return {"h": theta, "rho": 0.0, "kappa": 1.0}
+
+    def dlevels(self, theta: float) -> dict[str, float]:
+        return {"h": 1.0}
+
+    def exact_levels(self, theta, P, slack):
+        return round_down(theta * (1 - slack)), Fraction(0), Fraction(1)
+
+
+class _RateFamily(_Family):
+    def __init__(self, *args, h: Fraction, **kw) -> None:
+        super().__init__(*args, **kw)
+        self.h_exact = h
+        self.h = float(h)
+
+    def rates(self, P: np.ndarray) -> tuple[float, float]:
+        return own_rates(P, self.lbars, self.h)
+
+
+class _RhoFamily(_RateFamily):
+    """Best CT rate with consensus (kappa = 1) at fixed h."""
+
+    name = "rho_c"
+    limit_basis = "mode-wise limit"
+
+    def value(self, P):
+        if not own_h(P, self.lbars) > self.h:
+            return -math.inf
+        return self.rates(P)[0]
+
+    def levels(self, theta):
+        return {"h": self.h, "rho": theta, "kappa": 1.0}
+
+    def dlevels(self, theta):
+        return {"rho": 1.0}
+
+    def exact_levels(self, theta, P, slack):
+        return self.h_exact, max(Fraction(0), round_down(theta * (1 - slack))), Fraction(1)
+
+
+class _KappaFamily(_RateFamily):
+    """Best (smallest) DT factor at fixed h, searched as the DT decay exponent
+    ``theta = -ln(kappa) / 2`` so that ``rtol`` is relative to the contraction, not to
+    ``kappa`` (which is close to 1 for small h)."""
+
+    name = "kappa"
+    limit_basis = "mode-wise limit"
+
+    def value(self, P):
+        rho, kap = self.rates(P)
+        return _dt_exponent(kap)
+
+    def levels(self, theta):
+        return {"h": self.h, "rho": 0.0, "kappa": math.exp(-2 * theta)}
+
+    def dlevels(self, theta):
+        return {"c": -2.0 * math.exp(-2 * theta) / self.h}
+
+    def exact_levels(self, theta, P, slack):
+        return self.h_exact, Fraction(0), _kappa_up(math.exp(-2 * theta), slack)
+
+
+_MAX_EXPONENT = 50.0  # kappa = exp(-100): "zero" for a DT factor
+
+
+def _dt_exponent(kappa: float) -> float:
+    """``-ln(kappa)/2`` (capped), or -inf when kappa >= 1 (no DT contraction)."""
+    if not kappa < 1:
+        return -math.inf
+    if kappa <= math.exp(-2 * _MAX_EXPONENT):
+        return _MAX_EXPONENT
+    return -0.5 * math.log(kappa)
+
+
+def _kappa_up(kappa: float, slack: float) -> Fraction:
+    """A rational DT factor above ``kappa`` by a fraction ``slack`` of its exponent:
+    ``kappa^(1 - slack)``, rounded up to 15 digits and capped at 1."""
+    k = max(kappa, math.exp(-2 * _MAX_EXPONENT)) ** (1 - slack)
+    return min(Fraction(1), round_up(k, digits=15))
+
+
+class _AlphaFamily(_RateFamily):
+    """Best combined rate alpha = min(rho_c, -ln(kappa)/2) of one P at fixed h."""
+
+    name = "alpha"
+    limit_basis = "mode-wise limit"
+
+    def value(self, P):
+        rho, kap = self.rates(P)
+        if not rho > 0:
+            return -math.inf
+        return min(rho, _dt_exponent(kap))
+
+    def levels(self, theta):
+        return {"h": self.h, "rho": theta, "kappa": math.exp(-2 * theta)}
+
+    def dlevels(self, theta):
+        return {"rho": 1.0, "c": -2.0 * math.exp(-2 * theta) / self.h}
+
+    def exact_levels(self, theta, P, slack):
+        rho, kap = self.rates(P)
+        return (self.h_exact, max(Fraction(0), round_down(rho * (1 - slack))),
+                _kappa_up(kap, slack))
+
+
+# ---------------------------------------------------------------------------- the engine
+@dataclass
+class _Pooled:
+    theta: float
+    cand: Candidate
+
+
+class _Engine:
+    """Runs one family's search and records its trace."""
+
+    def __init__(self, fam: _Family, rtol: float, max_solves: int, steps: list[SearchStep],
+                 progress: Progress | None) -> None:
+        self.fam, self.rtol, self.max_solves = fam, rtol, max_solves
+        self.steps, self.progress = steps, progress
+        self.pool: list[_Pooled] = []
+        self.hi = fam.limit
+        self.hi_basis = fam.limit_basis
+        self.solves = 0
+
+    # bookkeeping
+    @property
+    def best(self) -> _Pooled | None:
+        return max(self.pool, key=lambda p: p.theta) if self.pool else None
+
+    def _scale(self, x: float) -> float:
+        return max(abs(x), 1e-12)
+
+    def close(self) -> bool:
+        b = self.best
+        return b is not None and self.hi - b.theta <= 0.5 * self.rtol * self._scale(self.hi)
+
+    def log(self, kind: str, level: float, status: str, margin: float | None,
+            own: float | None, seconds: float, note: str = "") -> None:
+        b = self.best
+        step = SearchStep(len(self.steps) + 1, kind, self._show(level), status,
+                          margin, None if own is None else self._show(own),
+                          self._show(b.theta) if b else float("nan"), self._show(self.hi),
+                          seconds, (f"[{self.fam.name}] " + note).strip())
+        self.steps.append(step)
+        if self.progress is not None:
+            self.progress(step)
+
+    def _show(self, theta: float) -> float:
+        if isinstance(self.fam, _KappaFamily):  # display the DT factor, not its exponent
+            return math.exp(-2 * theta) if math.isfinite(theta) else float("nan")
+        return theta
+
+    def add(self, cand: Candidate, kind: str = "candidate", seconds: float = 0.0) -> float:
+        theta = self.fam.value(cand.P)
+        if math.isfinite(theta) and theta > -math.inf:
+            self.pool.append(_Pooled(theta, cand))
+        self.log(kind, theta if math.isfinite(theta) else float("nan"), "no-sdp", None,
+                 theta if math.isfinite(theta) else None, seconds, cand.label)
+        return theta
+
+    def solve(self, kind: str, theta: float, center: np.ndarray | None
+              ) -> tuple[bool, float | None, float | None]:
+        """One SDP at level theta. Returns (accurate, margin, own level of the new P)."""
+        out = self.fam.problem.solve(center=center, d_level=self.fam.dlevels(theta),
+                                     **self.fam.levels(theta))
+        self.solves += 1
+        own = None
+        if out.accurate:
+            assert out.P is not None and out.margin is not None
+            own = self.fam.value(out.P)
+            if math.isfinite(own) and (self.best is None or own > self.best.theta):
+                self.pool.append(_Pooled(own, Candidate("SDP (Clarabel, cvxpy)", out.P)))
+            if out.margin < _INFEASIBLE and theta < self.hi and (
+                    self.best is None or theta > self.best.theta):
+                self.hi, self.hi_basis = theta, "solver"
+        note = "" if out.accurate else "no information at this step"
+        self.log(kind, theta, out.status, out.margin, own, out.seconds, note)
+        return out.accurate, out.margin, own
+
+    def budget(self) -> bool:
+        return self.solves < self.max_solves
+
+    def run(self) -> None:
+        fam, rtol = self.fam, self.rtol
+        if self.close():
+            return
+        # 1. probe near the limit
+        probe = fam.limit - 0.5 * rtol * self._scale(fam.limit)
+        b = self.best
+        self.solve("probe", probe, None if b is None else b.cand.P)
+        # no valid P yet: relax toward the base level
+        theta = probe
+        tries = 0
+        while self.best is None and self.budget() and tries < 4:
+            theta = fam.base + (theta - fam.base) / 4
+            self.solve("probe", theta, None)
+            tries += 1
+        if self.best is None:
+            return
+        # 2./3. Dinkelbach with jumps, 4. bracket
+        hist: list[float] = [self.best.theta]
+        bracket_tries = 0
+        while not self.close() and self.budget():
+            b = self.best
+            ok, margin, own = self.solve("dinkelbach", b.theta, b.cand.P)
+            converged = (not ok or margin is None or margin <= _CONVERGED or own is None
+                         or own - b.theta <= 0.25 * rtol * self._scale(b.theta))
+            if not converged:
+                hist.append(self.best.theta)
+                if len(hist) >= 3:
+                    d1, d2 = hist[-2] - hist[-3], hist[-1] - hist[-2]
+                    if d1 > 0 and 0 < d2 < d1:
+                        r = d2 / d1
+                        guess = min(hist[-1] + d2 * r / (1 - r),
+                                    self.hi - 0.5 * rtol * self._scale(self.hi))
+                        if guess > self.best.theta + rtol * self._scale(self.best.theta) \
+                                and self.budget():
+                            self.solve("extrapolate", guess, self.best.cand.P)
+                            hist.append(self.best.theta)
+                continue
+            # converged (or the solver stalled): bracket from above
+            if self.close() or not self.budget() or bracket_tries >= 3:
+                break
+            bracket_tries += 1
+            b = self.best
+            above = b.theta + 0.5 * rtol * self._scale(b.theta)
+            if above >= self.hi:
+                break
+            ok, margin, own = self.solve("bracket", above, b.cand.P)
+            if not ok and self.budget():
+                ok, margin, own = self.solve("bracket", above, None)
+            if not ok or (margin is not None and margin < _INFEASIBLE):
+                break
+            hist.append(self.best.theta)
+
+    def certificate(self, gs: GraphSet, method_prefix: str = ""
+                    ) -> tuple[Certificate | None, CheckResult | None]:
+        """Round the best candidates to rationals and prove them exactly."""
+        last: CheckResult | None = None
+        for pooled in sorted(self.pool, key=lambda p: -p.theta)[:4]:
+            P_rat = pooled.cand.rational()
+            for slack in (self.rtol / 20, self.rtol / 5, self.rtol / 2):
+                try:
+                    h, rho, kap = self.fam.exact_levels(pooled.theta, pooled.cand.P, slack)
+                except (ArgumentError, ValueError, OverflowError):
+                    break
+                if h <= 0 or not (0 < kap <= 1) or (self.fam.name == "kappa" and kap == 1):
+                    break
+                res = verify_lmis(gs, h, rho, kap, P_rat)
+                last = res
+                level = {"h": float(h), "rho_c": float(rho), "kappa": _dt_exponent(float(kap)),
+                         "alpha": pooled.theta}[self.fam.name]
+                self.log("exact-check", level,
+                         "valid" if res.valid else "invalid", None, None, res.seconds,
+                         res.reason if not res.valid else pooled.cand.label)
+                if res.valid:
+                    cert = Certificate(gs, h, rho, kap, tuple(tuple(r) for r in P_rat),
+                                       method=method_prefix + pooled.cand.label, created=now())
+                    return cert, res
+        return None, last
+
+
+def _check_rtol(rtol: float) -> float:
+    try:
+        r = float(rtol)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"rtol must be a number, got {rtol!r}") from None
+    if not (math.isfinite(r) and 1e-12 <= r <= 0.5):
+        raise ArgumentError(f"rtol must be in [1e-12, 0.5], got {rtol!r}")
+    return r
+
+
+# ---------------------------------------------------------------------------- public API
+def max_certified_h(
+    gs: GraphSet,
+    *,
+    rtol: float = 1e-6,
+    max_solves: int = 40,
+    progress: Progress | None = None,
+) -> MaxHResult:
+    """The largest sampling period with an exact CQLF certificate, bracketed.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    rtol : float
+        Target relative width of the bracket ``[h_lo, h_hi]``.
+    max_solves : int
+        Budget of SDP solves.
+    progress : callable, optional
+        Called with every :class:`SearchStep` (the CLI prints a progress line).
+
+    Returns
+    -------
+    MaxHResult
+        ``h_lo`` with its exact certificate (which proves every ``h`` in ``(0, h_lo]``),
+        ``h_hi`` and its basis, ``h_nec``, the paper's bound, the number of SDP solves and
+        the trace.
+
+    Raises
+    ------
+    ArgumentError
+        Bad ``rtol`` or ``max_solves``.
+
+    Examples
+    --------
+    >>> r = max_certified_h(GraphSet.example("paper-example-2"))
+    >>> r.verdict.name, round(r.h_lo, 4), r.sdp_solves, r.h_hi_basis
+    ('CERTIFIED', 0.4155, 0, 'h_nec')
+    >>> r.certificate.check().valid
+    True
+
+    Notes
+    -----
+    Undirected sets and single digraphs are settled by closed-form candidates with no SDP
+    (O(m n^3) plus the exact check). Directed switching sets need SDPs; each costs about
+    2 s at n = 30, m = 3 (Clarabel, 2 cores). See the module docstring for the method.
+    """
+    t0 = time.perf_counter()
+    rtol = _check_rtol(rtol)
+    if not isinstance(max_solves, int) or max_solves < 0:
+        raise ArgumentError(f"max_solves must be a non-negative integer, got {max_solves!r}")
+    b = analytic_bounds(gs)
+    steps: list[SearchStep] = []
+    nod = spanning_tree_disproof(gs)
+    if nod is not None:
+        return MaxHResult(Verdict.DISPROVED, 0.0, 0.0, "none", 0.0, None, None, 0, None, (),
+                          f"no h > 0 works: {nod}", rtol, time.perf_counter() - t0,
+                          graph_set=gs.name, disproof=nod)
+    lbars = list(orthonormal_reduced(gs))
+    fam = _HFamily(gs, lbars, lambda: CQLFProblem(lbars, ct=False, dt=True),
+                   limit=b.h_nec, base=0.0)
+    eng = _Engine(fam, rtol, max_solves, steps, progress)
+    for cand in cheap_candidates(gs, h=b.h_nec * (1 - 0.5 * rtol)):
+        eng.add(cand)
+    eng.run()
+    cert, res = eng.certificate(gs)
+    hi = eng.hi
+    basis = eng.hi_basis
+    seconds = time.perf_counter() - t0
+    if cert is None:
+        why = res.reason if res is not None else "no candidate P certifies any h > 0"
+        return MaxHResult(Verdict.INCONCLUSIVE, 0.0, hi, basis, b.h_nec, b.paper_bound,
+                          b.paper_theorem, eng.solves, None, tuple(steps),
+                          f"no certificate: {why}", rtol, seconds, graph_set=gs.name)
+    h_lo = _float_below(cert.h)
+    gap = (hi - h_lo) / hi if hi > 0 else 0.0
+    if basis == "h_nec":
+        tail = (f"h_hi = h_nec: the DT mode of graph {b.h_nec_graph} alone fails from there on; "
+                f"relative gap {gap:.1e}")
+    else:
+        tail = (f"h_hi: Clarabel finds no CQLF at h_hi (a solver claim, not a proof); consensus "
+                f"itself may hold up to h_nec = {b.h_nec:.10g}; relative gap {gap:.1e}")
+    reason = f"h_lo proved exactly (every h in (0, h_lo]); {tail}"
+    return MaxHResult(Verdict.CERTIFIED, h_lo, hi, basis, b.h_nec, b.paper_bound,
+                      b.paper_theorem, eng.solves, cert, tuple(steps), reason, rtol, seconds,
+                      graph_set=gs.name)
+
+
+def max_decay_rate(
+    gs: GraphSet,
+    h: float | str | Fraction,
+    *,
+    rtol: float = 1e-6,
+    max_solves: int = 40,
+    progress: Progress | None = None,
+) -> DecayRateResult:
+    """The best certified decay rates at a sampling period ``h``.
+
+    Three searches share their candidates: the largest CT rate ``rho_c`` (with consensus,
+    ``kappa = 1``), the smallest DT factor ``kappa`` (with ``rho_c = 0``), and the largest
+    combined rate ``alpha = min(rho_c, -ln(kappa)/2)`` certified by one ``P``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : float, str or Fraction
+        Sampling period (read exactly: ``"0.6"`` is 3/5).
+    rtol : float
+        Relative tolerance of each search.
+    max_solves : int
+        SDP budget per search.
+    progress : callable, optional
+
+    Returns
+    -------
+    DecayRateResult
+        ``rho_c``, ``kappa``, ``alpha`` with their certificates (``certificate`` certifies
+        ``alpha``), the mode-wise limits and the paper's printed formulas.
+
+    Raises
+    ------
+    ArgumentError
+        Bad ``h`` or ``rtol``.
+
+    Examples
+    --------
+    >>> r = max_decay_rate(GraphSet.example("path-3"), "0.6")
+    >>> round(r.rho_c, 5), round(r.kappa, 5), round(r.alpha, 5)       # not the paper's 0.16
+    (1.0, 0.64, 0.22314)
+    >>> r.certificate.check().valid
+    True
+
+    Notes
+    -----
+    For undirected sets (``P = I``) and single diagonalizable digraphs
+    (``P = (V V^*)^{-1}``) the closed forms of DESIGN.md section 5 are reached with no SDP.
+    """
+    t0 = time.perf_counter()
+    hq = to_fraction(h, "h")
+    if hq <= 0:
+        raise ArgumentError(f"h must be > 0, got {h!r}")
+    rtol = _check_rtol(rtol)
+    hf = float(hq)
+    b = analytic_bounds(gs, hq)
+    rho_lim, kap_lim, alpha_lim = b.rho_c_limit, b.kappa_limit, b.alpha_limit
+    assert rho_lim is not None and kap_lim is not None
+    dis = spanning_tree_disproof(gs) or dt_mode_disproof(gs, hq)
+    if dis is not None:
+        return DecayRateResult(Verdict.DISPROVED, hf, 0.0, 1.0, 0.0, rho_lim, kap_lim, alpha_lim,
+                               None, None, None, 0, (), f"no consensus at h = {hq}: {dis}",
+                               time.perf_counter() - t0, graph_set=gs.name,
+                               paper_rates=b.paper_rates, disproof=dis)
+    lbars = list(orthonormal_reduced(gs))
+    steps: list[SearchStep] = []
+    problems: dict[str, CQLFProblem] = {}
+
+    def problem(key: str) -> Callable[[], CQLFProblem]:
+        def make() -> CQLFProblem:
+            if key not in problems:
+                problems[key] = CQLFProblem(lbars, ct=(key == "ct+dt"), dt=True)
+            return problems[key]
+        return make
+
+    a_lim = alpha_lim if alpha_lim is not None else rho_lim
+    fams: list[_Family] = [
+        _KappaFamily(gs, lbars, problem("dt"), limit=_dt_exponent(kap_lim), base=0.0, h=hq),
+        _RhoFamily(gs, lbars, problem("ct+dt"), limit=rho_lim, base=0.0, h=hq),
+        _AlphaFamily(gs, lbars, problem("ct+dt"), limit=a_lim, base=0.0, h=hq),
+    ]
+    cands = cheap_candidates(gs, h=hf)
+    engines = []
+    total = 0
+    for fam in fams:
+        eng = _Engine(fam, rtol, max_solves, steps, progress)
+        for cand in cands:
+            eng.add(cand)
+        eng.run()
+        total += eng.solves
+        cands = cands + [p.cand for p in sorted(eng.pool, key=lambda p: -p.theta)[:2]
+                         if p.cand.label.startswith("SDP")]
+        engines.append(eng)
+    results = [eng.certificate(gs) for eng in engines]
+    (kc, _), (rc, _), (ac, ares) = results
+    seconds = time.perf_counter() - t0
+    rho = _float_below(rc.rho_c) if rc else 0.0
+    kap = float(kc.kappa) if kc else 1.0
+    if kc and Fraction(kap) < kc.kappa:
+        kap = math.nextafter(kap, math.inf)
+    alpha = ac.alpha if ac else 0.0
+    if ac is None:
+        why = ares.reason if ares is not None else "no candidate P certifies consensus at h"
+        return DecayRateResult(Verdict.INCONCLUSIVE, hf, rho, kap, 0.0, rho_lim, kap_lim,
+                               alpha_lim, None, rc, kc, total, tuple(steps),
+                               f"no certificate of a combined rate: {why}", seconds,
+                               graph_set=gs.name, paper_rates=b.paper_rates)
+    reason = "every rate proved exactly by its certificate"
+    if b.rates_closed_form:
+        reason += ("; the mode-wise limits are the best possible here (closed forms of "
+                   "DESIGN.md section 5)")
+    return DecayRateResult(Verdict.CERTIFIED, hf, rho, kap, alpha, rho_lim, kap_lim, alpha_lim,
+                           ac, rc, kc, total, tuple(steps), reason, seconds, graph_set=gs.name,
+                           paper_rates=b.paper_rates)

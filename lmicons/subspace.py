@@ -1,0 +1,132 @@
+"""The disagreement subspace: the two bases of DESIGN.md section 2 and the reduced matrices.
+
+Consensus is stability of the quotient of R^n by span{1}. lmicons uses two coordinates on it:
+
+* **orthonormal** ``y = Q x`` with ``Q`` the (n-1) x n Helmert matrix (orthonormal rows,
+  ``Q 1 = 0``); reduced generator ``Lbar = Q L Q^T``. Well conditioned: the SDPs and all
+  floating-point work use it.
+* **rational** ``y_i = x_i - x_n`` (``E = [I, -1]``, ``R = [I; 0]``); reduced generator
+  ``Lrat = E L R``, rational when the weights are. The exact checks use it.
+
+With ``M = Q R`` (the first n-1 columns of ``Q``) ``y_orth = M y_rat``, so a quadratic form
+``y_orth^T P y_orth`` equals ``y_rat^T (M^T P M) y_rat``: a certificate moves between the
+bases by congruence.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import flint
+import numpy as np
+
+from .exact import fmpq_matrix
+from .graphs import GraphSet
+
+__all__ = [
+    "helmert_basis",
+    "orthonormal_reduced",
+    "rational_reduced",
+    "orth_to_rational",
+    "rational_to_orth",
+    "identity_rational",
+]
+
+
+def helmert_basis(n: int) -> np.ndarray:
+    """The (n-1) x n Helmert matrix: orthonormal rows, each orthogonal to ``1``.
+
+    Row ``k`` (1-based) is ``(1, ..., 1, -k, 0, ..., 0) / sqrt(k (k + 1))`` with ``k`` ones.
+
+    Examples
+    --------
+    >>> Q = helmert_basis(4)
+    >>> bool(np.allclose(Q @ Q.T, np.eye(3))), bool(np.allclose(Q @ np.ones(4), 0))
+    (True, True)
+    """
+    Q = np.zeros((n - 1, n))
+    for k in range(1, n):
+        Q[k - 1, :k] = 1.0
+        Q[k - 1, k] = -float(k)
+        Q[k - 1] /= np.sqrt(k * (k + 1.0))
+    return Q
+
+
+def orthonormal_reduced(gs: GraphSet) -> tuple[np.ndarray, ...]:
+    """Reduced generators ``Lbar_s = Q L_s Q^T`` in the orthonormal basis.
+
+    Their eigenvalues are those of ``L_s`` without one zero eigenvalue.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")
+    >>> np.round(np.linalg.eigvalsh(orthonormal_reduced(gs)[0]), 12).tolist()
+    [1.0, 3.0]
+    """
+    Q = helmert_basis(gs.n)
+    return tuple(Q @ L @ Q.T for L in gs.laplacians)
+
+
+def rational_reduced(gs: GraphSet) -> tuple[flint.fmpq_mat, ...]:
+    """Exact reduced generators ``Lrat_s = E L_s R`` (coordinates ``y_i = x_i - x_n``).
+
+    ``(Lrat)_ij = L_ij - L_nj`` for ``i, j < n``.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")
+    >>> rational_reduced(gs)[0].tolist()       # (L_ij - L_3j), eigenvalues 1 and 3
+    [[1, 0], [-1, 3]]
+    """
+    out = []
+    n = gs.n
+    for L in gs.exact_laplacians:
+        rows = [[L[i][j] - L[n - 1][j] for j in range(n - 1)] for i in range(n - 1)]
+        out.append(fmpq_matrix(rows))
+    return tuple(out)
+
+
+def _M(n: int) -> np.ndarray:
+    return helmert_basis(n)[:, : n - 1]
+
+
+def orth_to_rational(P: np.ndarray) -> np.ndarray:
+    """Express a form ``y_orth^T P y_orth`` in the rational basis: ``M^T P M``.
+
+    Examples
+    --------
+    >>> np.round(orth_to_rational(np.eye(2)) * 3, 12).tolist()   # I - J/3, times 3
+    [[2.0, -1.0], [-1.0, 2.0]]
+    """
+    n = P.shape[0] + 1
+    M = _M(n)
+    X = M.T @ P @ M
+    return 0.5 * (X + X.T)
+
+
+def rational_to_orth(P_rat: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`orth_to_rational`: ``M^{-T} P_rat M^{-1}``.
+
+    Examples
+    --------
+    >>> P = np.array([[2.0, 0.5], [0.5, 1.0]])
+    >>> bool(np.allclose(rational_to_orth(orth_to_rational(P)), P))
+    True
+    """
+    n = P_rat.shape[0] + 1
+    Minv = np.linalg.inv(_M(n))
+    X = Minv.T @ P_rat @ Minv
+    return 0.5 * (X + X.T)
+
+
+def identity_rational(n: int) -> list[list[Fraction]]:
+    """``P = I`` in the orthonormal basis, written exactly in the rational basis: ``I - J/n``.
+
+    Examples
+    --------
+    >>> identity_rational(3)
+    [[Fraction(2, 3), Fraction(-1, 3)], [Fraction(-1, 3), Fraction(2, 3)]]
+    """
+    k = n - 1
+    return [[(Fraction(1) if i == j else Fraction(0)) - Fraction(1, n) for j in range(k)]
+            for i in range(k)]
