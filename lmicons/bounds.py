@@ -28,9 +28,9 @@ from typing import Any
 import numpy as np
 
 from .errors import ArgumentError
-from .exact import to_fraction
+from .exact import h_nec_enclosure, to_fraction
 from .graphs import GraphSet
-from .subspace import orthonormal_reduced
+from .subspace import orthonormal_reduced, rational_reduced
 
 __all__ = [
     "AnalyticBounds",
@@ -211,6 +211,11 @@ class AnalyticBounds:
         return "\n".join(lines)
 
 
+# Up to this size h_nec comes from the exact characteristic polynomial and certified root
+# isolation (0.05 s at n = 50); above it, from floating-point eigenvalues.
+_EXACT_SPECTRUM_UP_TO = 60
+
+
 def _fmt(x: float | None) -> str:
     return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.7g}"
 
@@ -298,9 +303,15 @@ def analytic_bounds(gs: GraphSet, h: float | str | Fraction | None = None) -> An
     reports = gs.spanning_trees()
     lbars = orthonormal_reduced(gs)
     graphs = []
-    for s, (rep, Lb) in enumerate(zip(reports, lbars, strict=True)):
+    exact_small = gs.n - 1 <= _EXACT_SPECTRUM_UP_TO
+    rats = rational_reduced(gs) if exact_small else (None,) * gs.m
+    for s, (rep, Lb, Lr) in enumerate(zip(reports, lbars, rats, strict=True)):
         eigs = _eigs(Lb)
         hn = _h_nec_mode(eigs) if rep.has_spanning_tree else 0.0
+        if rep.has_spanning_tree and Lr is not None:
+            enc = h_nec_enclosure(Lr)  # exact spectrum: right for Jordan blocks too
+            if enc is not None:
+                hn = float((enc[0] + enc[1]) / 2)
         graphs.append(GraphBounds(gs.graph_names[s], rep.has_spanning_tree, eigs, hn,
                                   float(np.max(gs.out_degrees[s]))))
     graphs_t = tuple(graphs)

@@ -24,7 +24,7 @@ import flint
 import numpy as np
 
 from .errors import CertificateError, GraphSetError
-from .exact import fraction_str
+from .exact import arb_lower, float_below, fraction_str
 from .graphs import GraphSet
 from .subspace import rational_to_orth
 from .verify import CheckResult, verify_lmis
@@ -71,20 +71,7 @@ def alpha_lower_bound(rho_c: Fraction, kappa: Fraction) -> float:
     if kappa <= 0:
         raise ValueError("kappa must be > 0")
     ball = -flint.arb(flint.fmpq(kappa.numerator, kappa.denominator)).log() / 2
-    return min(_float_below(rho_c), _float_below(_arb_lower(ball)))
-
-
-def _arb_lower(x: flint.arb) -> Fraction:
-    """Exact lower end ``mid - rad`` of an arb ball."""
-    m, e = x.mid().man_exp()
-    r, re = x.rad().man_exp()
-    return Fraction(int(m)) * Fraction(2) ** int(e) - Fraction(int(r)) * Fraction(2) ** int(re)
-
-
-def _float_below(x: Fraction) -> float:
-    """The largest float <= x (exactly)."""
-    f = float(x)
-    return math.nextafter(f, -math.inf) if Fraction(f) > x else f
+    return min(float_below(rho_c), float_below(arb_lower(ball)))
 
 
 @dataclass(frozen=True)

@@ -119,7 +119,7 @@ def certify(
     if not out.accurate:
         return result(Verdict.INCONCLUSIVE,
                       f"the SDP solver returned {out.status!r}: no usable candidate",
-                      margins=best_margins, method=best_cand.label, sdp_solves=1)
+                      margins=best_margins, method=best_cand.label, sdp_solves=out.calls)
     assert out.P is not None and out.margin is not None
     margins = block_margins(lbars, gs.graph_names, out.P, h=hf, rho=rf, kappa=kf)
     label = "SDP (Clarabel, cvxpy)"
@@ -129,16 +129,17 @@ def certify(
             f"no common quadratic Lyapunov function found: the best SDP margin is "
             f"t = {out.margin:.3e} <= 0 (Clarabel). Consensus may still hold (the CQLF test "
             f"is only sufficient for directed switching sets)",
-            margins=margins, method=label, sdp_solves=1)
+            margins=margins, method=label, sdp_solves=out.calls)
     cand = Candidate(label, out.P)
     P_rat = cand.rational()
     res = verify_lmis(gs, hq, rq, kq, P_rat)
     if not res.valid:
         return result(Verdict.INCONCLUSIVE,
                       f"the solver's P (margin t = {out.margin:.3e}) failed the exact check: "
-                      f"{res.reason}", margins=margins, check=res, method=label, sdp_solves=1)
+                      f"{res.reason}", margins=margins, check=res, method=label,
+                      sdp_solves=out.calls)
     cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in P_rat), method=label,
                        created=now())
     return result(Verdict.CERTIFIED,
                   f"{label} at h = {fraction_str(hq)} proved exactly: {res.reason}",
-                  margins=margins, certificate=cert, check=res, method=label, sdp_solves=1)
+                  margins=margins, certificate=cert, check=res, method=label, sdp_solves=out.calls)

@@ -23,11 +23,11 @@ import flint
 import numpy as np
 
 from .certificate import Disproof
-from .exact import charpoly, is_schur_stable, root_enclosures
+from .exact import charpoly, float_above, h_nec_enclosure, is_schur_stable, root_enclosures
 from .graphs import GraphSet
 from .subspace import orthonormal_reduced, rational_reduced
 
-__all__ = ["spanning_tree_disproof", "dt_mode_disproof", "rate_disproof"]
+__all__ = ["spanning_tree_disproof", "dt_mode_disproof", "rate_disproof", "h_nec_upper"]
 
 # DT modes whose floating-point spectral radius is below 1 - this are not sent to the exact
 # test (it could only confirm stability); defective eigenvalues are perturbed by about
@@ -162,3 +162,34 @@ def _c(z: complex) -> str:
     if abs(z.imag) < 1e-12 * max(1.0, abs(z.real)):
         return f"{z.real:.10g}"
     return f"{z.real:.10g}{z.imag:+.10g}i"
+
+
+def h_nec_upper(gs: GraphSet, graph: str | None = None) -> float:
+    """A proved upper bound (float) on ``h_nec``: at every ``h >=`` it, consensus fails.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    graph : str, optional
+        The graph to use (any graph gives a valid bound; the one that sets ``h_nec`` gives
+        the tightest). Default: every graph.
+
+    Examples
+    --------
+    >>> h_nec_upper(GraphSet.example("leader-chain-4")) >= 2.0     # Jordan block: exactly 2
+    True
+
+    Notes
+    -----
+    From the rigorous enclosure of :func:`lmicons.exact.h_nec_enclosure`: if ``h`` is at
+    least ``2 Re(lambda)/|lambda|^2`` for an exact eigenvalue ``lambda`` then
+    ``|1 - h lambda| >= 1`` and the DT mode alone does not converge.
+    """
+    names = gs.graph_names if graph is None else (graph,)
+    best = float("inf")
+    for name, Lr in zip(gs.graph_names, rational_reduced(gs), strict=True):
+        if name not in names:
+            continue
+        enc = h_nec_enclosure(Lr)
+        best = min(best, 0.0 if enc is None else float_above(enc[1]))
+    return best

@@ -32,6 +32,8 @@ __all__ = [
     "fraction_str",
     "round_down",
     "round_up",
+    "float_above",
+    "float_below",
     "fmpq_matrix",
     "dyadic_symmetric_matrix",
     "is_positive_definite",
@@ -39,6 +41,9 @@ __all__ = [
     "is_schur_stable",
     "root_enclosures",
     "PDCheck",
+    "arb_lower",
+    "arb_upper",
+    "h_nec_enclosure",
 ]
 
 
@@ -157,6 +162,29 @@ def round_up(x: float, digits: int = 12) -> Fraction:
     Fraction(6401, 10000)
     """
     return _short_rational(x, digits, up=True)
+
+
+def float_below(x: Fraction) -> float:
+    """The largest float <= ``x`` (exactly).
+
+    Examples
+    --------
+    >>> float_below(Fraction(1, 3)) <= Fraction(1, 3)
+    True
+    """
+    f = float(x)
+    return math.nextafter(f, -math.inf) if Fraction(f) > x else f
+
+
+def float_above(x: Fraction) -> float:
+    """The smallest float >= ``x`` (exactly).
+
+    Examples
+    --------
+    >>> float_above(Fraction(1, 3)) >= Fraction(1, 3)
+    True
+    """
+    return -float_below(-Fraction(x))
 
 
 def fmpq_matrix(rows: Sequence[Sequence[Fraction | int]]) -> flint.fmpq_mat:
@@ -442,3 +470,63 @@ def root_enclosures(p: flint.fmpq_poly | Sequence[Fraction]) -> list[flint.acb]:
     for root, mult in poly.complex_roots():
         out.extend([root] * int(mult))
     return out
+
+
+def arb_lower(x: flint.arb) -> Fraction:
+    """Exact lower end ``mid - rad`` of an arb ball.
+
+    Examples
+    --------
+    >>> arb_lower(flint.arb(1)) == 1
+    True
+    """
+    m, e = x.mid().man_exp()
+    r, re = x.rad().man_exp()
+    return Fraction(int(m)) * Fraction(2) ** int(e) - Fraction(int(r)) * Fraction(2) ** int(re)
+
+
+def arb_upper(x: flint.arb) -> Fraction:
+    """Exact upper end ``mid + rad`` of an arb ball.
+
+    Examples
+    --------
+    >>> arb_upper(flint.arb(1)) == 1
+    True
+    """
+    return -arb_lower(-x)
+
+
+def h_nec_enclosure(L: flint.fmpq_mat) -> tuple[Fraction, Fraction] | None:
+    """Rigorous enclosure of ``min_i 2 Re(lambda_i) / |lambda_i|^2`` over the eigenvalues of
+    a rational matrix (the reduced Laplacian of one graph).
+
+    Returns
+    -------
+    (Fraction, Fraction) or None
+        ``(lo, hi)`` containing the exact value; None when some eigenvalue may be 0 or have
+        a non-positive real part (the mode does not converge at any ``h``).
+
+    Examples
+    --------
+    >>> lo, hi = h_nec_enclosure(fmpq_matrix([[1, 0, 0], [-1, 1, 0], [0, -1, 1]]))  # Jordan
+    >>> float(lo) <= 2 <= float(hi), float(hi - lo) < 1e-12
+    (True, True)
+
+    Notes
+    -----
+    Exact characteristic polynomial, then FLINT's certified root isolation (multiple roots,
+    as in Jordan blocks, are found exactly by square-free factorisation, where floating-point
+    eigenvalues are off by about eps^(1/k)). About 0.7 s at n = 100.
+    """
+    lo: Fraction | None = None
+    hi: Fraction | None = None
+    for z in root_enclosures(charpoly(L)):
+        if not z.real > 0:
+            return None
+        q = 2 * z.real / (z.real * z.real + z.imag * z.imag)
+        ql, qh = arb_lower(q), arb_upper(q)
+        lo = ql if lo is None else min(lo, ql)
+        hi = qh if hi is None else min(hi, qh)
+    if lo is None or hi is None:
+        return None
+    return lo, hi

@@ -133,42 +133,51 @@ def _faer_available() -> bool:
     return _FAER
 
 
-def solver_settings() -> dict[str, Any]:
-    """The Clarabel settings lmicons uses (after probing for the faer backend).
+def solver_settings(k: int | None = None) -> list[dict[str, Any]]:
+    """The Clarabel settings lmicons tries, in order, for an LMI of size ``k``.
 
-    ``static_regularization_constant = 1e-6`` was measured here to turn most near-boundary
-    ``AlmostSolved`` (inaccurate) answers of the faer backend into ``Solved`` at no cost.
+    The faer backend (when the installed Clarabel has it) with a static regularisation of
+    ``1e-6`` for ``k >= 20`` (measured here: it turns most near-boundary ``AlmostSolved``
+    answers at n = 30 into ``Solved`` at no cost) and Clarabel's default ``1e-8`` below
+    (better for small, ill-conditioned problems). If the first answer is not ``optimal``,
+    the other regularisation is tried once.
 
     Examples
     --------
-    >>> sorted(solver_settings())
-    ['direct_solve_method', 'static_regularization_constant']
+    >>> [s["static_regularization_constant"] for s in solver_settings(29)]
+    [1e-06, 1e-08]
     """
-    return {"direct_solve_method": "faer" if _faer_available() else "qdldl",
-            "static_regularization_constant": 1e-6}
+    backend = "faer" if _faer_available() else "qdldl"
+    regs = [1e-6, 1e-8] if k is None or k >= 20 else [1e-8, 1e-6]
+    return [{"direct_solve_method": backend, "static_regularization_constant": r} for r in regs]
 
 
-def solve_sdp(problem: cp.Problem, **overrides: Any) -> str:
-    """Solve a cvxpy problem with Clarabel; return cvxpy's status string.
+def solve_sdp(problem: cp.Problem, k: int | None = None) -> tuple[str, int]:
+    """Solve a cvxpy problem with Clarabel; return ``(status, solver calls)``.
 
     Solver errors are caught and returned as ``"solver_error"``: a failed solve is an answer
-    ("no information"), not an exception.
+    ("no information"), not an exception. A non-optimal answer is retried once with the
+    alternative settings of :func:`solver_settings`.
 
     Examples
     --------
     >>> x = cp.Variable()
     >>> solve_sdp(cp.Problem(cp.Minimize(x), [x >= 2]))
-    'optimal'
+    ('optimal', 1)
     """
-    opts = solver_settings()
-    opts.update(overrides)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # inaccurate statuses are reported, not warned
-            problem.solve(solver=cp.CLARABEL, **opts)
-    except Exception:  # noqa: BLE001 - any solver failure is "no answer", never a crash
-        return "solver_error"
-    return str(problem.status)
+    status, calls = "solver_error", 0
+    for opts in solver_settings(k):
+        calls += 1
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # inaccurate statuses are reported, not warned
+                problem.solve(solver=cp.CLARABEL, **opts)
+            status = str(problem.status)
+        except Exception:  # noqa: BLE001 - any solver failure is "no answer", never a crash
+            status = "solver_error"
+        if status == cp.OPTIMAL:
+            break
+    return status, calls
 
 
 # ---------------------------------------------------------------------------- the model
@@ -187,12 +196,15 @@ class SolveOutcome:
     P : numpy.ndarray or None
         The candidate in the orthonormal basis, symmetric, ``trace P = n - 1``.
     seconds : float
+    calls : int
+        Solver calls made (a non-optimal first answer is retried once).
     """
 
     status: str
     margin: float | None
     P: np.ndarray | None = field(repr=False)
     seconds: float
+    calls: int = 1
 
     @property
     def accurate(self) -> bool:
@@ -329,12 +341,12 @@ class CQLFProblem:
                 par.value = _sym(N) / scale
             self._NP.value = np.zeros((k, k))
         t0 = time.perf_counter()
-        status = solve_sdp(self.problem)
+        status, calls = solve_sdp(self.problem, k)
         seconds = time.perf_counter() - t0
-        self.solves += 1
+        self.solves += calls
         P = self._P.value
         t = self._t.value
         if P is None or t is None or not np.all(np.isfinite(P)):
-            return SolveOutcome(status, None, None, seconds)
+            return SolveOutcome(status, None, None, seconds, calls)
         P = _sym(np.asarray(P, dtype=float))
-        return SolveOutcome(status, float(t), P, seconds)
+        return SolveOutcome(status, float(t), P, seconds, calls)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -41,12 +41,18 @@ from .certificate import (
     MaxHResult,
     SearchStep,
     Verdict,
-    _float_below,
     now,
 )
-from .disproof import dt_mode_disproof, spanning_tree_disproof
+from .disproof import dt_mode_disproof, h_nec_upper, spanning_tree_disproof
 from .errors import ArgumentError
-from .exact import dyadic_symmetric_matrix, round_down, round_up, to_fraction
+from .exact import (
+    dyadic_symmetric_matrix,
+    float_above,
+    float_below,
+    round_down,
+    round_up,
+    to_fraction,
+)
 from .graphs import GraphSet
 from .lmi import CQLFProblem
 from .subspace import identity_rational, orth_to_rational, orthonormal_reduced
@@ -61,6 +67,9 @@ Progress = Callable[[SearchStep], None]
 # between it and +_CONVERGED the solver's answer is treated as "at the boundary".
 _INFEASIBLE = -1e-8
 _CONVERGED = 1e-9
+# Candidates with a worse condition number cannot keep their positive definiteness through
+# the 52-bit rounding of the exact check; they are not pooled.
+_MAX_COND = 1e12
 
 
 # ---------------------------------------------------------------------------- candidates
@@ -94,14 +103,15 @@ def _normalized(P: np.ndarray) -> np.ndarray:
     return P * (P.shape[0] / np.trace(P))
 
 
-def cheap_candidates(gs: GraphSet, h: float | None = None) -> list[Candidate]:
+def cheap_candidates(gs: GraphSet, h: float | Sequence[float] | None = None
+                     ) -> list[Candidate]:
     """Lyapunov candidates that need no SDP.
 
     Parameters
     ----------
     gs : GraphSet
-    h : float, optional
-        Sampling period for the commuting construction (one digraph only).
+    h : float or sequence of floats, optional
+        Sampling period(s) for the commuting construction (one digraph only).
 
     Returns
     -------
@@ -137,13 +147,19 @@ def cheap_candidates(gs: GraphSet, h: float | None = None) -> list[Candidate]:
                     out.append(Candidate("P = (V V*)^-1 (eigenvectors)", _normalized(P)))
         except np.linalg.LinAlgError:
             pass
-        if h is not None and h > 0:
+        hs = [] if h is None else [h] if isinstance(h, (int, float)) else list(h)
+        for hv in hs:
+            if not hv > 0:
+                continue
             try:
                 P1 = control.lyap(-Lb.T, np.eye(k))
-                A = np.eye(k) - h * Lb
+                A = np.eye(k) - hv * Lb
                 P = control.dlyap(A.T, _normalized(P1))
                 if np.all(np.isfinite(P)):
-                    out.append(Candidate("commuting construction (lyap, dlyap)", _normalized(P)))
+                    label = "commuting construction (lyap, dlyap)"
+                    if len(hs) > 1:
+                        label += f" at h = {hv:.6g}"
+                    out.append(Candidate(label, _normalized(P)))
             except Exception:  # noqa: BLE001 - a failed Lyapunov solve just gives no candidate
                 pass
     return out
@@ -398,12 +414,22 @@ class _Engine:
             return math.exp(-2 * theta) if math.isfinite(theta) else float("nan")
         return theta
 
+    def _admit(self, theta: float, cand: Candidate) -> str:
+        """Put a candidate in the pool if it certifies something and can survive rounding."""
+        if not (math.isfinite(theta) and theta > self.fam.base):
+            return "certifies nothing here"
+        cond = float(np.linalg.cond(cand.P))
+        if not cond < _MAX_COND:
+            return f"rejected: cond(P) = {cond:.1e} is too large for a 52-bit certificate"
+        self.pool.append(_Pooled(theta, cand))
+        return ""
+
     def add(self, cand: Candidate, kind: str = "candidate", seconds: float = 0.0) -> float:
         theta = self.fam.value(cand.P)
-        if math.isfinite(theta) and theta > -math.inf:
-            self.pool.append(_Pooled(theta, cand))
-        self.log(kind, theta if math.isfinite(theta) else float("nan"), "no-sdp", None,
-                 theta if math.isfinite(theta) else None, seconds, cand.label)
+        note = self._admit(theta, cand)
+        shown = theta if math.isfinite(theta) else float("nan")
+        self.log(kind, shown, "no-sdp", None, theta if math.isfinite(theta) else None, seconds,
+                 (cand.label + ("; " + note if note else "")))
         return theta
 
     def solve(self, kind: str, theta: float, center: np.ndarray | None
@@ -411,22 +437,25 @@ class _Engine:
         """One SDP at level theta. Returns (accurate, margin, own level of the new P)."""
         out = self.fam.problem.solve(center=center, d_level=self.fam.dlevels(theta),
                                      **self.fam.levels(theta))
-        self.solves += 1
+        self.solves += out.calls
         own = None
+        note = "no information at this step"
         if out.accurate:
             assert out.P is not None and out.margin is not None
             own = self.fam.value(out.P)
-            if math.isfinite(own) and (self.best is None or own > self.best.theta):
-                self.pool.append(_Pooled(own, Candidate("SDP (Clarabel, cvxpy)", out.P)))
+            note = self._admit(own, Candidate("SDP (Clarabel, cvxpy)", out.P))
             if out.margin < _INFEASIBLE and theta < self.hi and (
                     self.best is None or theta > self.best.theta):
                 self.hi, self.hi_basis = theta, "solver"
-        note = "" if out.accurate else "no information at this step"
         self.log(kind, theta, out.status, out.margin, own, out.seconds, note)
         return out.accurate, out.margin, own
 
     def budget(self) -> bool:
         return self.solves < self.max_solves
+
+    def _gain(self, before: float) -> bool:
+        b = self.best
+        return b is not None and b.theta - before > 0.25 * self.rtol * self._scale(before)
 
     def run(self) -> None:
         fam, rtol = self.fam, self.rtol
@@ -445,47 +474,49 @@ class _Engine:
             tries += 1
         if self.best is None:
             return
-        # 2./3. Dinkelbach with jumps, 4. bracket
+        # 2./3. Dinkelbach steps with jumps and extrapolation; 4. bracket from above.
         hist: list[float] = [self.best.theta]
-        bracket_tries = 0
+        crawl = 0
         while not self.close() and self.budget():
-            b = self.best
-            ok, margin, own = self.solve("dinkelbach", b.theta, b.cand.P)
-            converged = (not ok or margin is None or margin <= _CONVERGED or own is None
-                         or own - b.theta <= 0.25 * rtol * self._scale(b.theta))
-            if not converged:
+            before = self.best.theta
+            ok, margin, _ = self.solve("dinkelbach", before, self.best.cand.P)
+            if not ok and self.budget():  # stalled: retry once with plain normalisation
+                ok, margin, _ = self.solve("dinkelbach", before, None)
+            if ok and margin is not None and margin > _CONVERGED and self._gain(before):
+                # steps far too small to reach the upper end (e.g. a Jordan block: the
+                # supremum is not attained and P degenerates): stop after three of them
+                crawl = crawl + 1 if self.best.theta - before < 0.02 * (self.hi - before) else 0
+                if crawl >= 3:
+                    break
                 hist.append(self.best.theta)
-                if len(hist) >= 3:
+                if len(hist) >= 3 and self.budget():
                     d1, d2 = hist[-2] - hist[-3], hist[-1] - hist[-2]
                     if d1 > 0 and 0 < d2 < d1:
                         r = d2 / d1
                         guess = min(hist[-1] + d2 * r / (1 - r),
                                     self.hi - 0.5 * rtol * self._scale(self.hi))
-                        if guess > self.best.theta + rtol * self._scale(self.best.theta) \
-                                and self.budget():
+                        if guess > self.best.theta + rtol * self._scale(self.best.theta):
                             self.solve("extrapolate", guess, self.best.cand.P)
                             hist.append(self.best.theta)
                 continue
-            # converged (or the solver stalled): bracket from above
-            if self.close() or not self.budget() or bracket_tries >= 3:
+            # converged or stalled at `before`: one solve just above it decides the bracket
+            if self.close() or not self.budget():
                 break
-            bracket_tries += 1
-            b = self.best
-            above = b.theta + 0.5 * rtol * self._scale(b.theta)
+            above = before + 0.5 * rtol * self._scale(before)
             if above >= self.hi:
                 break
-            ok, margin, own = self.solve("bracket", above, b.cand.P)
+            ok, margin, _ = self.solve("bracket", above, self.best.cand.P)
             if not ok and self.budget():
-                ok, margin, own = self.solve("bracket", above, None)
-            if not ok or (margin is not None and margin < _INFEASIBLE):
-                break
+                ok, margin, _ = self.solve("bracket", above, None)
+            if not self._gain(before):
+                break  # infeasible above (hi lowered), or no progress: stop
             hist.append(self.best.theta)
 
     def certificate(self, gs: GraphSet, method_prefix: str = ""
                     ) -> tuple[Certificate | None, CheckResult | None]:
         """Round the best candidates to rationals and prove them exactly."""
         last: CheckResult | None = None
-        for pooled in sorted(self.pool, key=lambda p: -p.theta)[:4]:
+        for pooled in sorted(self.pool, key=lambda p: -p.theta)[:6]:
             P_rat = pooled.cand.rational()
             for slack in (self.rtol / 20, self.rtol / 5, self.rtol / 2):
                 try:
@@ -579,7 +610,10 @@ def max_certified_h(
     fam = _HFamily(gs, lbars, lambda: CQLFProblem(lbars, ct=False, dt=True),
                    limit=b.h_nec, base=0.0)
     eng = _Engine(fam, rtol, max_solves, steps, progress)
-    for cand in cheap_candidates(gs, h=b.h_nec * (1 - 0.5 * rtol)):
+    # the commuting construction degenerates near h_nec for Jordan blocks: try a few levels
+    levels = sorted({b.h_nec * (1 - f) for f in (0.5 * rtol, 1e-4, 1e-3, 1e-2) if f >= 0.5 * rtol},
+                    reverse=True)
+    for cand in cheap_candidates(gs, h=levels):
         eng.add(cand)
     eng.run()
     cert, res = eng.certificate(gs)
@@ -591,7 +625,9 @@ def max_certified_h(
         return MaxHResult(Verdict.INCONCLUSIVE, 0.0, hi, basis, b.h_nec, b.paper_bound,
                           b.paper_theorem, eng.solves, None, tuple(steps),
                           f"no certificate: {why}", rtol, seconds, graph_set=gs.name)
-    h_lo = _float_below(cert.h)
+    h_lo = float_below(cert.h)
+    if basis == "h_nec":
+        hi = h_nec_upper(gs, b.h_nec_graph)
     gap = (hi - h_lo) / hi if hi > 0 else 0.0
     if basis == "h_nec":
         tail = (f"h_hi = h_nec: the DT mode of graph {b.h_nec_graph} alone fails from there on; "
@@ -600,6 +636,10 @@ def max_certified_h(
         tail = (f"h_hi: Clarabel finds no CQLF at h_hi (a solver claim, not a proof); consensus "
                 f"itself may hold up to h_nec = {b.h_nec:.10g}; relative gap {gap:.1e}")
     reason = f"h_lo proved exactly (every h in (0, h_lo]); {tail}"
+    if gap > rtol:
+        reason += (f". The bracket is wider than rtol = {rtol:g}: the search stopped after "
+                   f"{eng.solves} solves (solver accuracy, conditioning of P or budget); a "
+                   f"larger certified h may exist")
     return MaxHResult(Verdict.CERTIFIED, h_lo, hi, basis, b.h_nec, b.paper_bound,
                       b.paper_theorem, eng.solves, cert, tuple(steps), reason, rtol, seconds,
                       graph_set=gs.name)
@@ -701,10 +741,8 @@ def max_decay_rate(
     results = [eng.certificate(gs) for eng in engines]
     (kc, _), (rc, _), (ac, ares) = results
     seconds = time.perf_counter() - t0
-    rho = _float_below(rc.rho_c) if rc else 0.0
-    kap = float(kc.kappa) if kc else 1.0
-    if kc and Fraction(kap) < kc.kappa:
-        kap = math.nextafter(kap, math.inf)
+    rho = float_below(rc.rho_c) if rc else 0.0
+    kap = float_above(kc.kappa) if kc else 1.0
     alpha = ac.alpha if ac else 0.0
     if ac is None:
         why = ares.reason if ares is not None else "no candidate P certifies consensus at h"
