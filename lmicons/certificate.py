@@ -39,6 +39,7 @@ __all__ = [
     "DecayRateResult",
     "load_certificate",
     "check",
+    "dumps",
     "FORMAT",
 ]
 
@@ -154,6 +155,8 @@ class Certificate:
             "rho_c": fraction_str(self.rho_c),
             "kappa": fraction_str(self.kappa),
             "alpha_lower_bound": self.alpha,
+            "approximately": {"h": float(self.h), "rho_c": float(self.rho_c),
+                              "kappa": float(self.kappa)},
             "basis": "y_i = x_i - x_n for i = 1..n-1 (agents in graph_set.nodes order); "
                      "V(y) = y^T P y; Lrat_s = E L_s R with (Lrat_s)_ij = (L_s)_ij - (L_s)_nj",
             "lmis": self.lmis(),
@@ -174,7 +177,7 @@ class Certificate:
         True
         """
         path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
+        path.write_text(dumps(self.to_dict()), encoding="utf-8")
         return path
 
     @classmethod
@@ -219,6 +222,34 @@ class Certificate:
         return (f"Certificate for {self.graph_set.name!r}: h = {fraction_str(self.h)}, "
                 f"rho_c = {fraction_str(self.rho_c)}, kappa = {fraction_str(self.kappa)} "
                 f"({self.method})")
+
+
+def dumps(obj: Any, indent: int = 1) -> str:
+    """JSON text with every list of scalars (a matrix row) on one line, for human readers.
+
+    Examples
+    --------
+    >>> print(dumps({"P": [["1", "0"], ["0", "1"]]}), end="")
+    {
+     "P": [
+      ["1", "0"],
+      ["0", "1"]
+     ]
+    }
+    """
+    def enc(o: Any, level: int) -> str:
+        pad, inner = " " * (indent * level), " " * (indent * (level + 1))
+        if isinstance(o, dict):
+            if not o:
+                return "{}"
+            items = [f"{inner}{json.dumps(str(k))}: {enc(v, level + 1)}" for k, v in o.items()]
+            return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+        if isinstance(o, (list, tuple)):
+            if all(not isinstance(v, (dict, list, tuple)) for v in o):
+                return "[" + ", ".join(json.dumps(v) for v in o) + "]"
+            return "[\n" + ",\n".join(inner + enc(v, level + 1) for v in o) + "\n" + pad + "]"
+        return json.dumps(o)
+    return enc(obj, 0) + "\n"
 
 
 def load_certificate(path: str | Path) -> Certificate:

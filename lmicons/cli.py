@@ -7,7 +7,6 @@ error (a one-line message, no traceback).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import warnings
 from collections.abc import Sequence
@@ -16,7 +15,7 @@ from typing import Any, TextIO
 
 from . import __version__
 from .bounds import analytic_bounds
-from .certificate import SearchStep, Verdict, check, load_certificate
+from .certificate import SearchStep, Verdict, check, dumps, load_certificate
 from .decide import certify
 from .errors import LmiconsError, LmiconsWarning
 from .graphs import GraphSet, example_names, example_path
@@ -65,7 +64,7 @@ class _Progress:
 
 def _emit(args: argparse.Namespace, obj: Any, out: TextIO) -> None:
     if args.json:
-        out.write(json.dumps(obj.to_dict(), indent=1) + "\n")
+        out.write(dumps(obj.to_dict()))
     else:
         out.write(str(obj) + "\n")
 
@@ -127,7 +126,7 @@ def _cmd_check(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     except LmiconsError as exc:
         res = check(args.certificate)  # an invalid result carrying the reason
         if args.json:
-            out.write(json.dumps(res.to_dict(), indent=1) + "\n")
+            out.write(dumps(res.to_dict()))
         else:
             out.write(f"INVALID: {exc}\n")
         return 1
@@ -135,7 +134,7 @@ def _cmd_check(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.json:
         d = res.to_dict()
         d["claim"] = cert.claim
-        out.write(json.dumps(d, indent=1) + "\n")
+        out.write(dumps(d))
     else:
         out.write(str(res) + "\n")
         if res.valid:
@@ -151,7 +150,7 @@ def _cmd_examples(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                      "kind": "undirected" if gs.undirected else "directed",
                      "description": gs.description})
     if args.json:
-        out.write(json.dumps(rows, indent=1) + "\n")
+        out.write(dumps(rows))
         return 0
     out.write(f"{'name':<26}{'agents':>7}{'graphs':>7}  {'kind':<11} description\n")
     for r in rows:
@@ -247,6 +246,8 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
         warnings.simplefilter("always")
         try:
             code = args.func(args, out, err)
+        except BrokenPipeError:  # output piped into e.g. head: not an error
+            code = 0
         except (LmiconsError, OSError) as exc:
             err.write(f"lmicons: error: {exc}\n")
             code = USAGE_ERROR

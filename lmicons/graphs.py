@@ -134,6 +134,8 @@ class GraphSet:
     name: str = "graph-set"
     directed: bool = True
     description: str = field(default="", compare=False)
+    _cache: dict[str, Any] = field(default_factory=dict, init=False, repr=False,
+                                   compare=False, hash=False)
 
     def __post_init__(self) -> None:
         if len(self.adjacency) == 0:

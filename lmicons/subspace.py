@@ -63,8 +63,13 @@ def orthonormal_reduced(gs: GraphSet) -> tuple[np.ndarray, ...]:
     >>> np.round(np.linalg.eigvalsh(orthonormal_reduced(gs)[0]), 12).tolist()
     [1.0, 3.0]
     """
-    Q = helmert_basis(gs.n)
-    return tuple(Q @ L @ Q.T for L in gs.laplacians)
+    if "orthonormal_reduced" not in gs._cache:
+        Q = helmert_basis(gs.n)
+        mats = tuple(Q @ L @ Q.T for L in gs.laplacians)
+        for M in mats:
+            M.setflags(write=False)
+        gs._cache["orthonormal_reduced"] = mats
+    return gs._cache["orthonormal_reduced"]
 
 
 def rational_reduced(gs: GraphSet) -> tuple[flint.fmpq_mat, ...]:
@@ -78,12 +83,14 @@ def rational_reduced(gs: GraphSet) -> tuple[flint.fmpq_mat, ...]:
     >>> rational_reduced(gs)[0].tolist()       # (L_ij - L_3j), eigenvalues 1 and 3
     [[1, 0], [-1, 3]]
     """
-    out = []
-    n = gs.n
-    for L in gs.exact_laplacians:
-        rows = [[L[i][j] - L[n - 1][j] for j in range(n - 1)] for i in range(n - 1)]
-        out.append(fmpq_matrix(rows))
-    return tuple(out)
+    if "rational_reduced" not in gs._cache:
+        out = []
+        n = gs.n
+        for L in gs.exact_laplacians:
+            rows = [[L[i][j] - L[n - 1][j] for j in range(n - 1)] for i in range(n - 1)]
+            out.append(fmpq_matrix(rows))
+        gs._cache["rational_reduced"] = tuple(out)
+    return gs._cache["rational_reduced"]
 
 
 def _M(n: int) -> np.ndarray:

@@ -1,0 +1,214 @@
+"""Benchmark: lmicons.max_certified_h against a naive baseline, in the same run.
+
+Families (seeded, reproducible):
+
+* ``directed``: m random digraphs on n agents, each a directed ring (so it has a spanning
+  tree) plus random extra edges (p = 0.25); for these h* usually equals h_nec.
+* ``permuted``: one random digraph (ring + p = 0.15) and m - 1 randomly relabelled copies;
+  every graph has the same spectrum, h* is interior (h*/h_nec about 0.85-0.99).
+* ``undirected``: m connected Watts-Strogatz graphs (k = 4, beta = 0.3).
+
+The naive baseline is what one writes first: at each trial h a fresh cvxpy problem
+(maximise t s.t. P >= t I, P - A_s^T P A_s >= t I, trace P = n - 1, A_s = I - h Lbar_s), solved
+with Clarabel's default settings, and midpoint bisection on [0, h_nec] until
+(hi - lo) <= rtol hi. A solve that is not "optimal" with t > 0 counts as infeasible.
+
+Usage::
+
+    python benchmarks/bench_max_h.py                 # the full table of the README
+    python benchmarks/bench_max_h.py --quick         # n = 10 only, a smoke run
+    python benchmarks/bench_max_h.py --only directed:30:5 --only undirected:100:3
+
+Results are written to benchmarks/results/max_h.json and printed as a markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+import warnings
+from pathlib import Path
+
+import cvxpy as cp
+import networkx as nx
+import numpy as np
+
+import lmicons
+from lmicons.bounds import analytic_bounds
+from lmicons.subspace import orthonormal_reduced
+
+RTOL = 1e-6
+
+
+# ---------------------------------------------------------------------------- instances
+def ring_plus(n: int, p: float, rng: np.random.Generator) -> np.ndarray:
+    A = (rng.random((n, n)) < p).astype(float)
+    np.fill_diagonal(A, 0.0)
+    for i in range(n):
+        A[i, (i - 1) % n] = 1.0  # i listens to i-1: a directed ring
+    return A
+
+
+def instance(family: str, n: int, m: int, seed: int) -> lmicons.GraphSet:
+    rng = np.random.default_rng(seed)
+    if family == "directed":
+        mats = [ring_plus(n, 0.25, rng) for _ in range(m)]
+    elif family == "permuted":
+        A0 = ring_plus(n, 0.15, rng)
+        mats = [A0]
+        for _ in range(m - 1):
+            p = rng.permutation(n)
+            mats.append(A0[np.ix_(p, p)])
+    elif family == "undirected":
+        graphs = [nx.connected_watts_strogatz_graph(n, 4, 0.3, seed=int(seed * 100 + s))
+                  for s in range(m)]
+        return lmicons.GraphSet.from_networkx(graphs, name=f"{family}-{n}-{m}-{seed}")
+    else:
+        raise ValueError(family)
+    return lmicons.GraphSet.from_adjacency(mats, name=f"{family}-{n}-{m}-{seed}")
+
+
+# ---------------------------------------------------------------------------- baseline
+def naive_max_h(gs: lmicons.GraphSet, rtol: float, time_limit: float | None) -> dict:
+    lbars = orthonormal_reduced(gs)
+    k = gs.n - 1
+    lo, hi = 0.0, analytic_bounds(gs).h_nec
+    solves, statuses = 0, {}
+    t0 = time.perf_counter()
+    while hi - lo > rtol * hi:
+        h = 0.5 * (lo + hi)
+        P = cp.Variable((k, k), symmetric=True)
+        t = cp.Variable()
+        cons = [cp.trace(P) == k, P >> t * np.eye(k)]
+        for L in lbars:
+            A = np.eye(k) - h * L
+            M = P - A.T @ P @ A
+            cons.append(0.5 * (M + M.T) >> t * np.eye(k))
+        prob = cp.Problem(cp.Maximize(t), cons)
+        opts = {} if time_limit is None else {"time_limit": time_limit}
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                prob.solve(solver=cp.CLARABEL, **opts)
+            status = prob.status
+        except cp.SolverError:
+            status = "solver_error"
+        solves += 1
+        statuses[status] = statuses.get(status, 0) + 1
+        if status == cp.OPTIMAL and t.value is not None and t.value > 0:
+            lo = h
+        else:
+            hi = h
+        if time_limit is not None and time.perf_counter() - t0 > 20 * time_limit:
+            return {"h_lo": lo, "solves": solves, "seconds": time.perf_counter() - t0,
+                    "statuses": statuses, "complete": False}
+    return {"h_lo": lo, "solves": solves, "seconds": time.perf_counter() - t0,
+            "statuses": statuses, "complete": True}
+
+
+def naive_one_solve(gs: lmicons.GraphSet, time_limit: float) -> dict:
+    """One baseline solve at 0.99 h_nec (for sets too large to bisect in a benchmark)."""
+    lbars = orthonormal_reduced(gs)
+    k = gs.n - 1
+    h = 0.99 * analytic_bounds(gs).h_nec
+    P = cp.Variable((k, k), symmetric=True)
+    t = cp.Variable()
+    cons = [cp.trace(P) == k, P >> t * np.eye(k)]
+    for L in lbars:
+        A = np.eye(k) - h * L
+        M = P - A.T @ P @ A
+        cons.append(0.5 * (M + M.T) >> t * np.eye(k))
+    prob = cp.Problem(cp.Maximize(t), cons)
+    t0 = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            prob.solve(solver=cp.CLARABEL, time_limit=time_limit)
+        status = prob.status
+    except cp.SolverError:
+        status = "solver_error"
+    return {"seconds": time.perf_counter() - t0, "status": status}
+
+
+# ---------------------------------------------------------------------------- driver
+DEFAULT = ([("directed", n, m) for n in (10, 20, 30) for m in (3, 5)]
+           + [("permuted", n, m) for n in (10, 20, 30) for m in (3, 5)]
+           + [("undirected", 50, 3), ("undirected", 100, 3)])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="n = 10 only")
+    ap.add_argument("--only", action="append", default=[],
+                    help="family:n:m (repeatable), e.g. permuted:20:3")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--baseline-limit", type=float, default=300.0,
+                    help="seconds per baseline solve before it is cut off (300)")
+    ap.add_argument("--no-baseline-above", type=int, default=60,
+                    help="for n above this, time one baseline solve instead of bisecting")
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "max_h.json"))
+    args = ap.parse_args()
+    cases = DEFAULT
+    if args.only:
+        cases = [(f, int(n), int(m)) for f, n, m in (s.split(":") for s in args.only)]
+    elif args.quick:
+        cases = [c for c in DEFAULT if c[1] == 10]
+    rows = []
+    lmicons.max_certified_h(instance("directed", 5, 2, 0))  # warm-up (imports, faer probe)
+    for family, n, m in cases:
+        gs = instance(family, n, m, args.seed)
+        t0 = time.perf_counter()
+        r = lmicons.max_certified_h(gs, rtol=RTOL)
+        ours = time.perf_counter() - t0
+        assert r.certificate is not None and r.certificate.check().valid
+        row = {"family": family, "n": n, "m": m, "seed": args.seed,
+               "h_nec": r.h_nec, "h_lo": r.h_lo, "h_hi": r.h_hi, "h_hi_basis": r.h_hi_basis,
+               "gap": r.gap, "solves": r.sdp_solves, "seconds": ours,
+               "certificate": r.certificate.method}
+        if n <= args.no_baseline_above:
+            base = naive_max_h(gs, RTOL, args.baseline_limit)
+            row.update(base_h_lo=base["h_lo"], base_solves=base["solves"],
+                       base_seconds=base["seconds"], base_statuses=base["statuses"],
+                       base_complete=base["complete"],
+                       time_ratio=base["seconds"] / ours,
+                       h_rel_diff=(r.h_lo - base["h_lo"]) / r.h_lo)
+        else:
+            one = naive_one_solve(gs, args.baseline_limit)
+            row.update(base_one_solve_seconds=one["seconds"], base_one_solve_status=one["status"],
+                       time_ratio_lower_bound=one["seconds"] / ours)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    meta = {"rtol": RTOL, "python": platform.python_version(), "machine": platform.machine(),
+            "cvxpy": cp.__version__, "lmicons": lmicons.__version__,
+            "date": time.strftime("%Y-%m-%d")}
+    out.write_text(json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n")
+    print()
+    print(table(rows))
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| family | n | m | h_lo / h_nec | gap | lmicons solves | lmicons s | "
+             "baseline solves | baseline s | time ratio | h_lo rel. diff |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if "base_solves" in r:
+            bs, bt = str(r["base_solves"]), f"{r['base_seconds']:.1f}"
+            ratio = f"{r['time_ratio']:.1f}x"
+            diff = f"{r['h_rel_diff']:+.1e}"
+        else:
+            bs = "1 (timed)"
+            bt = f">= {r['base_one_solve_seconds']:.1f} per solve ({r['base_one_solve_status']})"
+            ratio = f">= {r['time_ratio_lower_bound']:.0f}x per solve"
+            diff = "n/a"
+        lines.append(f"| {r['family']} | {r['n']} | {r['m']} | {r['h_lo'] / r['h_nec']:.6f} | "
+                     f"{r['gap']:.1e} | {r['solves']} | {r['seconds']:.2f} | {bs} | {bt} | "
+                     f"{ratio} | {diff} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Regenerate every certificate in proofs/ (run from the repository root after `pip install -e .`).
+# Each command is also listed in proofs/README.md next to the claim it proves.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+lmicons certify paper-example-1 --h 0.4056 --save proofs/paper-example-1-h0.4056.json
+lmicons max-h   paper-example-1 --quiet    --save proofs/paper-example-1-max-h.json
+lmicons rate    paper-example-1 --h 0.4056 --quiet --save proofs/paper-example-1-rate-h0.4056.json
+lmicons certify paper-example-2 --h 0.01   --save proofs/paper-example-2-h0.01.json
+lmicons max-h   paper-example-2 --quiet    --save proofs/paper-example-2-max-h.json
+lmicons rate    paper-example-2 --h 0.01   --quiet --save proofs/paper-example-2-rate-h0.01.json
+lmicons rate    path-3          --h 0.6    --quiet --save proofs/path-3-rate-h0.6.json
+lmicons max-h   directed-switching-pair --quiet --save proofs/directed-switching-pair-max-h.json
+for f in proofs/*.json; do lmicons check "$f" > /dev/null && echo "valid: $f"; done

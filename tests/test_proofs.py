@@ -1,0 +1,73 @@
+"""Every certificate in proofs/ re-checks exactly, and proves what proofs/README.md says."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import lmicons
+
+PROOFS = Path(__file__).resolve().parent.parent / "proofs"
+FILES = sorted(PROOFS.glob("*.json"))
+
+
+def test_proofs_directory_is_complete():
+    """The eight certificates listed in proofs/README.md are all present."""
+    names = {p.name for p in FILES}
+    readme = (PROOFS / "README.md").read_text()
+    for name in names:
+        assert f"`{name}`" in readme, f"{name} is not documented in proofs/README.md"
+    assert len(names) >= 8
+
+
+@pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
+def test_certificate_file_is_valid(path):
+    """Each file passes the exact check (no solver involved)."""
+    result = lmicons.check(path)
+    assert result.valid, result.reason
+    assert all(c.positive_definite for c in result.checks)
+
+
+def _cert(name):
+    return lmicons.load_certificate(PROOFS / name)
+
+
+def _eigs(gs):
+    return [np.linalg.eigvals(L) for L in gs.laplacians]
+
+
+def test_example_1_claims():
+    """Example 1: h = 0.4056 exactly, and the max-h certificate is within 1e-6 of the
+    independent bound min 2 Re(l)/|l|^2 (computed here with numpy)."""
+    assert _cert("paper-example-1-h0.4056.json").h == Fraction(4056, 10000)
+    cert = _cert("paper-example-1-max-h.json")
+    ev = [z for z in _eigs(cert.graph_set)[0] if abs(z) > 1e-9]
+    h_nec = min(2 * z.real / abs(z) ** 2 for z in ev)
+    assert round(h_nec, 4) == 0.8112
+    assert h_nec * (1 - 1e-6) <= float(cert.h) < h_nec
+
+
+def test_example_2_claims():
+    """Example 2: h = 1/100, and the max-h certificate reaches the paper's 0.4155."""
+    assert _cert("paper-example-2-h0.01.json").h == Fraction(1, 100)
+    cert = _cert("paper-example-2-max-h.json")
+    bound = min(2 / max(e.real for e in ev) for ev in _eigs(cert.graph_set))
+    assert round(bound, 4) == 0.4155
+    assert bound * (1 - 1e-6) <= float(cert.h) < bound
+
+
+def test_path_3_rate_refutes_the_papers_formula():
+    """The rate certificate proves kappa <= 0.64 (just above), and kappa = 0.16 is disproved."""
+    cert = _cert("path-3-rate-h0.6.json")
+    assert Fraction(64, 100) < cert.kappa <= Fraction(64, 100) * (1 + Fraction(1, 10**6))
+    r = lmicons.certify(cert.graph_set, cert.h, kappa="0.16")
+    assert r.verdict is lmicons.Verdict.DISPROVED
+
+
+def test_directed_switching_pair_is_beyond_each_mode():
+    """The pair's certified h is below each graph's own limit (0.811171) and above 0.75."""
+    cert = _cert("directed-switching-pair-max-h.json")
+    assert 0.750 < float(cert.h) < 0.8111
