@@ -71,22 +71,27 @@ def instance(family: str, n: int, m: int, seed: int) -> lmicons.GraphSet:
 
 
 # ---------------------------------------------------------------------------- baseline
+def naive_problem(lbars: list[np.ndarray], h: float) -> tuple[cp.Problem, cp.Variable]:
+    """A fresh margin problem at h, written the obvious way (DESIGN.md section 3 form)."""
+    k = lbars[0].shape[0]
+    P = cp.Variable((k, k), symmetric=True)
+    t = cp.Variable()
+    cons = [cp.trace(P) == k, P >> t * np.eye(k)]
+    for L in lbars:
+        A = np.eye(k) - h * L
+        M = P - A.T @ P @ A
+        cons.append(0.5 * (M + M.T) >> t * np.eye(k))
+    return cp.Problem(cp.Maximize(t), cons), t
+
+
 def naive_max_h(gs: lmicons.GraphSet, rtol: float, time_limit: float | None) -> dict:
-    lbars = orthonormal_reduced(gs)
-    k = gs.n - 1
+    lbars = list(orthonormal_reduced(gs))
     lo, hi = 0.0, analytic_bounds(gs).h_nec
     solves, statuses = 0, {}
     t0 = time.perf_counter()
     while hi - lo > rtol * hi:
         h = 0.5 * (lo + hi)
-        P = cp.Variable((k, k), symmetric=True)
-        t = cp.Variable()
-        cons = [cp.trace(P) == k, P >> t * np.eye(k)]
-        for L in lbars:
-            A = np.eye(k) - h * L
-            M = P - A.T @ P @ A
-            cons.append(0.5 * (M + M.T) >> t * np.eye(k))
-        prob = cp.Problem(cp.Maximize(t), cons)
+        prob, t = naive_problem(lbars, h)
         opts = {} if time_limit is None else {"time_limit": time_limit}
         try:
             with warnings.catch_warnings():
@@ -110,17 +115,7 @@ def naive_max_h(gs: lmicons.GraphSet, rtol: float, time_limit: float | None) -> 
 
 def naive_one_solve(gs: lmicons.GraphSet, time_limit: float) -> dict:
     """One baseline solve at 0.99 h_nec (for sets too large to bisect in a benchmark)."""
-    lbars = orthonormal_reduced(gs)
-    k = gs.n - 1
-    h = 0.99 * analytic_bounds(gs).h_nec
-    P = cp.Variable((k, k), symmetric=True)
-    t = cp.Variable()
-    cons = [cp.trace(P) == k, P >> t * np.eye(k)]
-    for L in lbars:
-        A = np.eye(k) - h * L
-        M = P - A.T @ P @ A
-        cons.append(0.5 * (M + M.T) >> t * np.eye(k))
-    prob = cp.Problem(cp.Maximize(t), cons)
+    prob, _ = naive_problem(list(orthonormal_reduced(gs)), 0.99 * analytic_bounds(gs).h_nec)
     t0 = time.perf_counter()
     try:
         with warnings.catch_warnings():

@@ -23,7 +23,14 @@ import flint
 import numpy as np
 
 from .certificate import Disproof
-from .exact import charpoly, float_above, h_nec_enclosure, is_schur_stable, root_enclosures
+from .exact import (
+    charpoly,
+    float_above,
+    h_nec_enclosure,
+    identity,
+    is_schur_stable,
+    root_enclosures,
+)
 from .graphs import GraphSet
 from .subspace import orthonormal_reduced, rational_reduced
 
@@ -91,7 +98,7 @@ def dt_mode_disproof(gs: GraphSet, h: Fraction) -> Disproof | None:
     lbars = orthonormal_reduced(gs)
     rats = rational_reduced(gs)
     k = gs.n - 1
-    eye = flint.fmpq_mat(k, k, [1 if i == j else 0 for i in range(k) for j in range(k)])
+    eye = identity(k)
     hq = flint.fmpq(h.numerator, h.denominator)
     for name, Lb, Lr in zip(gs.graph_names, lbars, rats, strict=True):
         lam, mag = _worst_eig(Lb, hf)
@@ -128,7 +135,7 @@ def rate_disproof(gs: GraphSet, h: Fraction, rho_c: Fraction, kappa: Fraction) -
     the limit are not disproved (a non-strict Lyapunov bound may still hold there).
     """
     k = gs.n - 1
-    eye = flint.fmpq_mat(k, k, [1 if i == j else 0 for i in range(k) for j in range(k)])
+    eye = identity(k)
     hq = flint.fmpq(h.numerator, h.denominator)
     rq = flint.arb(flint.fmpq(rho_c.numerator, rho_c.denominator))
     kq = flint.arb(flint.fmpq(kappa.numerator, kappa.denominator))

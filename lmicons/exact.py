@@ -35,6 +35,7 @@ __all__ = [
     "float_above",
     "float_below",
     "fmpq_matrix",
+    "identity",
     "dyadic_symmetric_matrix",
     "is_positive_definite",
     "charpoly",
@@ -204,6 +205,17 @@ def fmpq_matrix(rows: Sequence[Sequence[Fraction | int]]) -> flint.fmpq_mat:
             f = Fraction(v)
             flat.append(flint.fmpq(f.numerator, f.denominator))
     return flint.fmpq_mat(nr, nc, flat)
+
+
+def identity(k: int) -> flint.fmpq_mat:
+    """The k x k identity as an ``fmpq_mat``.
+
+    Examples
+    --------
+    >>> identity(2).tolist()
+    [[1, 0], [0, 1]]
+    """
+    return flint.fmpq_mat(k, k, [1 if i == j else 0 for i in range(k) for j in range(k)])
 
 
 def dyadic_symmetric_matrix(P: np.ndarray, bits: int = 52) -> list[list[Fraction]]:

@@ -234,14 +234,7 @@ class GraphSet:
         ...
         lmicons.errors.GraphSetError: graph 'G1': entry (1, 2) (agent '1' listening ... >= 0
         """
-        if isinstance(arrays, Mapping):
-            if names is None:
-                names = [str(k) for k in arrays]
-            arrays = list(arrays.values())
-        else:
-            arrays = list(arrays)
-        if len(arrays) == 0:
-            raise GraphSetError("the graph set is empty: give at least one graph")
+        arrays, names = _items(arrays, names)
         if names is None:
             names = [f"G{s + 1}" for s in range(len(arrays))]
         names = [str(x) for x in names]
@@ -331,14 +324,7 @@ class GraphSet:
         >>> GraphSet.from_networkx([star]).adjacency_arrays[0].tolist()
         [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
         """
-        if isinstance(graphs, Mapping):
-            if names is None:
-                names = [str(k) for k in graphs]
-            graphs = list(graphs.values())
-        else:
-            graphs = list(graphs)
-        if len(graphs) == 0:
-            raise GraphSetError("the graph set is empty: give at least one graph")
+        graphs, names = _items(graphs, names)
         if names is None:
             names = [str(g.name) if getattr(g, "name", "") else f"G{s + 1}"
                      for s, g in enumerate(graphs)]
@@ -639,6 +625,19 @@ class GraphSet:
         kind = "undirected" if self.undirected else "directed"
         return (f"GraphSet {self.name!r}: {self.m} {kind} graph(s) "
                 f"({', '.join(self.graph_names)}) on {self.n} agents")
+
+
+def _items(items: Any, names: Sequence[str] | None) -> tuple[list[Any], list[str] | None]:
+    """The graphs of a sequence or mapping (whose keys name them), never empty."""
+    if isinstance(items, Mapping):
+        if names is None:
+            names = [str(k) for k in items]
+        items = list(items.values())
+    else:
+        items = list(items)
+    if len(items) == 0:
+        raise GraphSetError("the graph set is empty: give at least one graph")
+    return items, None if names is None else [str(x) for x in names]
 
 
 def _rows(arr: Any, gname: str) -> list[list[Any]]:

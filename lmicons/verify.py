@@ -26,7 +26,7 @@ from typing import Any
 
 import flint
 
-from .exact import fmpq_matrix, is_positive_definite
+from .exact import fmpq_matrix, identity, is_positive_definite
 from .graphs import GraphSet
 from .subspace import rational_reduced
 
@@ -149,7 +149,7 @@ def verify_lmis(
     checks: list[LMICheck] = []
     r = is_positive_definite(Pm)
     checks.append(LMICheck("P > 0", r.positive_definite, r.method))
-    eye = flint.fmpq_mat(k, k, [1 if i == j else 0 for i in range(k) for j in range(k)])
+    eye = identity(k)
     hq, rq, kq = _q(h), _q(rho_c), _q(kappa)
     for name, Lr in zip(gs.graph_names, rational_reduced(gs), strict=True):
         ct = Lr.transpose() * Pm + Pm * Lr - (2 * rq) * Pm
