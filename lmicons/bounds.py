@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ArgumentError
-from .exact import h_nec_enclosure, to_fraction
+from .exact import charpoly, h_nec_of_roots, root_enclosures, to_level
 from .graphs import GraphSet
 from .subspace import orthonormal_reduced, rational_reduced
 
@@ -296,22 +296,23 @@ def analytic_bounds(gs: GraphSet, h: float | str | Fraction | None = None) -> An
     """
     hf: float | None = None
     if h is not None:
-        hq = to_fraction(h, "h")
-        if hq <= 0:
-            raise ArgumentError(f"h must be > 0, got {h!r}")
-        hf = float(hq)
+        hf = float(to_level(h, "h"))
     reports = gs.spanning_trees()
     lbars = orthonormal_reduced(gs)
     graphs = []
     exact_small = gs.n - 1 <= _EXACT_SPECTRUM_UP_TO
     rats = rational_reduced(gs) if exact_small else (None,) * gs.m
     for s, (rep, Lb, Lr) in enumerate(zip(reports, lbars, rats, strict=True)):
-        eigs = _eigs(Lb)
-        hn = _h_nec_mode(eigs) if rep.has_spanning_tree else 0.0
-        if rep.has_spanning_tree and Lr is not None:
-            enc = h_nec_enclosure(Lr)  # exact spectrum: right for Jordan blocks too
-            if enc is not None:
-                hn = float((enc[0] + enc[1]) / 2)
+        if Lr is not None:
+            # exact characteristic polynomial + certified roots: right for Jordan blocks too
+            roots = root_enclosures(charpoly(Lr))
+            eigs = tuple(sorted((complex(float(z.real.mid()), float(z.imag.mid()))
+                                 for z in roots), key=lambda z: (z.real, z.imag)))
+            enc = h_nec_of_roots(roots) if rep.has_spanning_tree else None
+            hn = float((enc[0] + enc[1]) / 2) if enc is not None else 0.0
+        else:
+            eigs = _eigs(Lb)
+            hn = _h_nec_mode(eigs) if rep.has_spanning_tree else 0.0
         graphs.append(GraphBounds(gs.graph_names[s], rep.has_spanning_tree, eigs, hn,
                                   float(np.max(gs.out_degrees[s]))))
     graphs_t = tuple(graphs)
@@ -410,7 +411,11 @@ def nonlinear_protocol_bound(gs: GraphSet, gamma1: float, gamma2: float) -> floa
     >>> round(nonlinear_protocol_bound(GraphSet.example("path-3"), 0.5, 1.0), 6)
     0.333333
     """
-    g1, g2 = float(gamma1), float(gamma2)
+    try:
+        g1, g2 = float(gamma1), float(gamma2)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"gamma1 and gamma2 must be numbers, got {gamma1!r}, {gamma2!r}"
+                            ) from None
     if not (math.isfinite(g1) and math.isfinite(g2) and 0 < g1 <= g2):
         raise ArgumentError(f"need 0 < gamma1 <= gamma2, got gamma1={gamma1!r}, gamma2={gamma2!r}")
     b = analytic_bounds(gs)

@@ -16,6 +16,7 @@ import enum
 import json
 import math
 from dataclasses import dataclass, field
+from decimal import Decimal
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -246,8 +247,10 @@ def dumps(obj: Any, indent: int = 1) -> str:
             return "{\n" + ",\n".join(items) + "\n" + pad + "}"
         if isinstance(o, (list, tuple)):
             if all(not isinstance(v, (dict, list, tuple)) for v in o):
-                return "[" + ", ".join(json.dumps(v) for v in o) + "]"
+                return "[" + ", ".join(enc(v, level + 1) for v in o) + "]"
             return "[\n" + ",\n".join(inner + enc(v, level + 1) for v in o) + "\n" + pad + "]"
+        if isinstance(o, float) and not math.isfinite(o):
+            return "null"  # strict JSON has no NaN / Infinity
         return json.dumps(o)
     return enc(obj, 0) + "\n"
 
@@ -271,9 +274,11 @@ def load_certificate(path: str | Path) -> Certificate:
     FileNotFoundError: [Errno 2] No such file or directory: 'nonexistent.json'
     """
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
     try:
-        data = json.loads(text)
+        text = path.read_bytes().decode("utf-8")
+        data = json.loads(text, parse_float=Decimal)  # weights such as 0.1 are exact
+    except UnicodeDecodeError as exc:
+        raise CertificateError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
     except json.JSONDecodeError as exc:
         raise CertificateError(f"{path}: not valid JSON: {exc}") from None
     return Certificate.from_dict(data, source=str(path))

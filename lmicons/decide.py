@@ -16,10 +16,12 @@ from __future__ import annotations
 import time
 from fractions import Fraction
 
+import numpy as np
+
 from .certificate import Certificate, CertifyResult, Verdict, now
 from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
 from .errors import ArgumentError
-from .exact import fraction_str, to_fraction
+from .exact import fraction_str, to_level
 from .graphs import GraphSet
 from .lmi import CQLFProblem, block_margins
 from .search import Candidate, cheap_candidates
@@ -75,14 +77,10 @@ def certify(
     'DISPROVED'
     """
     t0 = time.perf_counter()
-    hq = to_fraction(h, "h")
-    rq = to_fraction(rho_c, "rho_c")
-    kq = to_fraction(kappa, "kappa")
-    if hq <= 0:
-        raise ArgumentError(f"h must be > 0, got {h!r}")
-    if rq < 0:
-        raise ArgumentError(f"rho_c must be >= 0, got {rho_c!r}")
-    if not (0 < kq <= 1):
+    hq = to_level(h, "h")
+    rq = to_level(rho_c, "rho_c", positive=False)
+    kq = to_level(kappa, "kappa")
+    if not kq <= 1:
         raise ArgumentError(f"kappa must be in (0, 1], got {kappa!r}")
 
     def result(verdict: Verdict, reason: str, **kw: object) -> CertifyResult:
@@ -98,10 +96,13 @@ def certify(
     lbars = list(orthonormal_reduced(gs))
     hf, rf, kf = float(hq), float(rq), float(kq)
     tried: list[tuple[Candidate, dict[str, float]]] = []
+    # floating point only screens: a candidate within rounding of the boundary is still
+    # sent to the exact check (P = I is exact, and may prove a claim with a 1e-20 margin)
+    scale = (1.0 + max(float(np.linalg.norm(L, 2)) for L in lbars)) ** 2
     for cand in cheap_candidates(gs, h=hf):
         margins = block_margins(lbars, gs.graph_names, cand.P, h=hf, rho=rf, kappa=kf)
         tried.append((cand, margins))
-        if min(margins.values()) > 0:
+        if min(margins.values()) > -1e-9 * scale:
             res = verify_lmis(gs, hq, rq, kq, cand.rational())
             if res.valid:
                 cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in cand.rational()),

@@ -29,6 +29,7 @@ from .errors import ArgumentError
 
 __all__ = [
     "to_fraction",
+    "to_level",
     "fraction_str",
     "round_down",
     "round_up",
@@ -45,6 +46,7 @@ __all__ = [
     "arb_lower",
     "arb_upper",
     "h_nec_enclosure",
+    "h_nec_of_roots",
 ]
 
 
@@ -119,6 +121,41 @@ def to_fraction(value: object, name: str = "value") -> Fraction:
     raise ArgumentError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
 
 
+def to_level(value: object, name: str, *, positive: bool = True) -> Fraction:
+    """A rational ``h`` or rate from user input that floating point can also represent.
+
+    Like :func:`to_fraction`, and then requires ``value > 0`` (or ``>= 0`` with
+    ``positive=False``) and a float conversion that neither overflows nor underflows to 0.
+
+    Raises
+    ------
+    ArgumentError
+
+    Examples
+    --------
+    >>> to_level("0.6", "h")
+    Fraction(3, 5)
+    >>> to_level("1e400", "h")
+    Traceback (most recent call last):
+    ...
+    lmicons.errors.ArgumentError: h = '1e400' is too large for floating point
+    """
+    q = to_fraction(value, name)
+    if positive and q <= 0:
+        raise ArgumentError(f"{name} must be > 0, got {value!r}")
+    if not positive and q < 0:
+        raise ArgumentError(f"{name} must be >= 0, got {value!r}")
+    try:
+        f = float(q)
+    except OverflowError:
+        f = math.inf
+    if not math.isfinite(f):
+        raise ArgumentError(f"{name} = {value!r} is too large for floating point")
+    if q != 0 and f == 0.0:
+        raise ArgumentError(f"{name} = {value!r} is too small for floating point")
+    return q
+
+
 def fraction_str(x: Fraction) -> str:
     """Write a rational as ``"p/q"`` (or ``"p"`` when it is an integer).
 
@@ -136,7 +173,13 @@ def _short_rational(x: float, digits: int, up: bool) -> Fraction:
         raise ArgumentError(f"cannot round {x!r} to a rational")
     if x == 0:
         return Fraction(0)
+    xq = abs(Fraction(x))
     e = digits - 1 - math.floor(math.log10(abs(x)))
+    # log10 rounds: fix e exactly so that 10^(digits-1) <= |x| 10^e < 10^digits
+    while xq * Fraction(10) ** e < 10 ** (digits - 1):
+        e += 1
+    while xq * Fraction(10) ** e >= 10 ** digits:
+        e -= 1
     scale = Fraction(10) ** e
     v = Fraction(x) * scale
     q = math.ceil(v) if up else math.floor(v)
@@ -530,9 +573,22 @@ def h_nec_enclosure(L: flint.fmpq_mat) -> tuple[Fraction, Fraction] | None:
     as in Jordan blocks, are found exactly by square-free factorisation, where floating-point
     eigenvalues are off by about eps^(1/k)). About 0.7 s at n = 100.
     """
+    return h_nec_of_roots(root_enclosures(charpoly(L)))
+
+
+def h_nec_of_roots(roots: Sequence[flint.acb]) -> tuple[Fraction, Fraction] | None:
+    """Rigorous enclosure of ``min 2 Re(z) / |z|^2`` over enclosed roots (see
+    :func:`h_nec_enclosure`); None if some root may have ``Re(z) <= 0``.
+
+    Examples
+    --------
+    >>> lo, hi = h_nec_of_roots(root_enclosures([-3, 1]))    # z = 3: 2/3
+    >>> float(lo) <= 2 / 3 <= float(hi)
+    True
+    """
     lo: Fraction | None = None
     hi: Fraction | None = None
-    for z in root_enclosures(charpoly(L)):
+    for z in roots:
         if not z.real > 0:
             return None
         q = 2 * z.real / (z.real * z.real + z.imag * z.imag)

@@ -66,8 +66,23 @@ def _weight(value: Any, where: str) -> Fraction:
             raise GraphSetError(f"{where} is {x}: weights must be finite")
         w = Fraction(x)
     if w < 0:
-        raise GraphSetError(f"{where} is {float(w):g}: weights must be >= 0")
+        raise GraphSetError(f"{where} is {_show(w)}: weights must be >= 0")
+    try:
+        f = float(w)
+    except OverflowError:
+        f = math.inf
+    if not math.isfinite(f) or f > 1e150:
+        raise GraphSetError(f"{where} is {_show(w)}: too large for floating point (> 1e150)")
+    if w != 0 and f < 1e-150:
+        raise GraphSetError(f"{where} is {_show(w)}: too small for floating point (< 1e-150)")
     return w
+
+
+def _show(w: Fraction) -> str:
+    try:
+        return f"{float(w):g}"
+    except OverflowError:
+        return f"~10^{len(str(abs(w.numerator))) - len(str(w.denominator))}"
 
 
 @dataclass(frozen=True)
@@ -477,7 +492,10 @@ class GraphSet:
         ('a', 'b', 'c')
         """
         path = Path(path)
-        text = path.read_text(encoding="utf-8")
+        try:
+            text = path.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise GraphSetError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
         suffix = path.suffix.lower()
         try:
             if suffix in (".yaml", ".yml"):

@@ -152,12 +152,13 @@ def solver_settings(k: int | None = None) -> list[dict[str, Any]]:
     return [{"direct_solve_method": backend, "static_regularization_constant": r} for r in regs]
 
 
-def solve_sdp(problem: cp.Problem, k: int | None = None) -> tuple[str, int]:
+def solve_sdp(problem: cp.Problem, k: int | None = None, max_calls: int = 2
+              ) -> tuple[str, int]:
     """Solve a cvxpy problem with Clarabel; return ``(status, solver calls)``.
 
     Solver errors are caught and returned as ``"solver_error"``: a failed solve is an answer
     ("no information"), not an exception. A non-optimal answer is retried once with the
-    alternative settings of :func:`solver_settings`.
+    alternative settings of :func:`solver_settings` (when ``max_calls >= 2``).
 
     Examples
     --------
@@ -166,7 +167,7 @@ def solve_sdp(problem: cp.Problem, k: int | None = None) -> tuple[str, int]:
     ('optimal', 1)
     """
     status, calls = "solver_error", 0
-    for opts in solver_settings(k):
+    for opts in solver_settings(k)[:max(1, max_calls)]:
         calls += 1
         try:
             with warnings.catch_warnings():
@@ -295,7 +296,7 @@ class CQLFProblem:
 
     def solve(self, *, h: float | None = None, rho: float = 0.0, kappa: float = 1.0,
               center: np.ndarray | None = None,
-              d_level: dict[str, float] | None = None) -> SolveOutcome:
+              d_level: dict[str, float] | None = None, max_calls: int = 2) -> SolveOutcome:
         """Solve the margin problem at the given levels.
 
         Parameters
@@ -310,6 +311,8 @@ class CQLFProblem:
         d_level : dict, optional
             Derivatives of the unscaled parameters ``h``, ``rho``, ``c`` with respect to
             the searched level (needed with ``center``).
+        max_calls : int
+            Solver calls allowed (a non-optimal first answer is retried if 2).
 
         Returns
         -------
@@ -341,7 +344,7 @@ class CQLFProblem:
                 par.value = _sym(N) / scale
             self._NP.value = np.zeros((k, k))
         t0 = time.perf_counter()
-        status, calls = solve_sdp(self.problem, k)
+        status, calls = solve_sdp(self.problem, k, max_calls)
         seconds = time.perf_counter() - t0
         self.solves += calls
         P = self._P.value

@@ -51,7 +51,7 @@ from .exact import (
     float_below,
     round_down,
     round_up,
-    to_fraction,
+    to_level,
 )
 from .graphs import GraphSet
 from .lmi import CQLFProblem
@@ -70,6 +70,9 @@ _CONVERGED = 1e-9
 # Candidates with a worse condition number cannot keep their positive definiteness through
 # the 52-bit rounding of the exact check; they are not pooled.
 _MAX_COND = 1e12
+# Dinkelbach chains start only from candidates conditioned better than this: a nearly
+# singular P makes the normalisers G_s(P_k) degenerate and the steps meaningless.
+_MAX_CHAIN_COND = 1e8
 
 
 # ---------------------------------------------------------------------------- candidates
@@ -433,10 +436,15 @@ class _Engine:
         return theta
 
     def solve(self, kind: str, theta: float, center: np.ndarray | None
-              ) -> tuple[bool, float | None, float | None]:
-        """One SDP at level theta. Returns (accurate, margin, own level of the new P)."""
+              ) -> tuple[bool, float | None, float | None, np.ndarray | None]:
+        """One SDP at level theta (if the budget allows).
+
+        Returns (accurate, margin, own level of the new P, the new P)."""
+        left = self.max_solves - self.solves
+        if left <= 0:
+            return False, None, None, None
         out = self.fam.problem.solve(center=center, d_level=self.fam.dlevels(theta),
-                                     **self.fam.levels(theta))
+                                     max_calls=min(2, left), **self.fam.levels(theta))
         self.solves += out.calls
         own = None
         note = "no information at this step"
@@ -448,18 +456,23 @@ class _Engine:
                     self.best is None or theta > self.best.theta):
                 self.hi, self.hi_basis = theta, "solver"
         self.log(kind, theta, out.status, out.margin, own, out.seconds, note)
-        return out.accurate, out.margin, own
+        if not out.accurate:
+            return False, None, None, None
+        return True, out.margin, own, out.P
 
     def budget(self) -> bool:
         return self.solves < self.max_solves
 
-    def _gain(self, before: float) -> bool:
-        b = self.best
-        return b is not None and b.theta - before > 0.25 * self.rtol * self._scale(before)
+    def _starts(self, used: list[np.ndarray]) -> _Pooled | None:
+        """The best pooled candidate, well conditioned, not yet used to start a chain."""
+        fresh = [p for p in self.pool
+                 if not any(p.cand.P is u for u in used)
+                 and float(np.linalg.cond(p.cand.P)) < _MAX_CHAIN_COND]
+        return max(fresh, key=lambda p: p.theta) if fresh else None
 
     def run(self) -> None:
         fam, rtol = self.fam, self.rtol
-        if self.close():
+        if self.close() or not self.budget():
             return
         # 1. probe near the limit
         probe = fam.limit - 0.5 * rtol * self._scale(fam.limit)
@@ -472,45 +485,56 @@ class _Engine:
             theta = fam.base + (theta - fam.base) / 4
             self.solve("probe", theta, None)
             tries += 1
-        if self.best is None:
-            return
-        # 2./3. Dinkelbach steps with jumps and extrapolation; 4. bracket from above.
-        hist: list[float] = [self.best.theta]
-        crawl = 0
+        # 2./3. Chains of Dinkelbach steps, each from a well-conditioned start: every step
+        # jumps to the new P's own level; geometric progress triggers an extrapolated probe.
+        # A chain that stalls below the best level gives way to the next start; one that
+        # stalls at the top is followed by 4., a solve just above it (the bracket).
+        used: list[np.ndarray] = []
         while not self.close() and self.budget():
-            before = self.best.theta
-            ok, margin, _ = self.solve("dinkelbach", before, self.best.cand.P)
-            if not ok and self.budget():  # stalled: retry once with plain normalisation
-                ok, margin, _ = self.solve("dinkelbach", before, None)
-            if ok and margin is not None and margin > _CONVERGED and self._gain(before):
+            start = self._starts(used)
+            if start is None:
+                return
+            used.append(start.cand.P)
+            level, P = start.theta, start.cand.P
+            hist, crawl = [level], 0
+            while not self.close() and self.budget():
+                ok, margin, own, newP = self.solve("dinkelbach", level, P)
+                if not ok:  # no answer: retry once with the plain normalisation
+                    ok, margin, own, newP = self.solve("dinkelbach", level, None)
+                step = (own - level) if ok and own is not None and math.isfinite(own) else 0.0
+                if not (ok and margin is not None and margin > _CONVERGED
+                        and step > 0.25 * rtol * self._scale(level)):
+                    break
+                level, P = own, newP
                 # steps far too small to reach the upper end (e.g. a Jordan block: the
                 # supremum is not attained and P degenerates): stop after three of them
-                crawl = crawl + 1 if self.best.theta - before < 0.02 * (self.hi - before) else 0
+                crawl = crawl + 1 if step < 0.02 * (self.hi - level + step) else 0
                 if crawl >= 3:
-                    break
-                hist.append(self.best.theta)
+                    return
+                hist.append(level)
                 if len(hist) >= 3 and self.budget():
                     d1, d2 = hist[-2] - hist[-3], hist[-1] - hist[-2]
                     if d1 > 0 and 0 < d2 < d1:
                         r = d2 / d1
                         guess = min(hist[-1] + d2 * r / (1 - r),
                                     self.hi - 0.5 * rtol * self._scale(self.hi))
-                        if guess > self.best.theta + rtol * self._scale(self.best.theta):
-                            self.solve("extrapolate", guess, self.best.cand.P)
-                            hist.append(self.best.theta)
-                continue
-            # converged or stalled at `before`: one solve just above it decides the bracket
-            if self.close() or not self.budget():
-                break
-            above = before + 0.5 * rtol * self._scale(before)
-            if above >= self.hi:
-                break
-            ok, margin, _ = self.solve("bracket", above, self.best.cand.P)
-            if not ok and self.budget():
-                ok, margin, _ = self.solve("bracket", above, None)
-            if not self._gain(before):
-                break  # infeasible above (hi lowered), or no progress: stop
-            hist.append(self.best.theta)
+                        if guess > level + rtol * self._scale(level):
+                            ok, _, own, newP = self.solve("extrapolate", guess, P)
+                            if ok and own is not None and own > level:
+                                level, P = own, newP
+                                hist.append(level)
+            best = self.best
+            if best is None or self.close() or level < best.theta * (1 - 0.25 * rtol):
+                continue  # this chain stalled below the best level: next start
+            # 4. the chain stalled at the top: one solve just above decides the bracket
+            above = best.theta + 0.5 * rtol * self._scale(best.theta)
+            if above >= self.hi or not self.budget():
+                return
+            ok, margin, _, _ = self.solve("bracket", above, best.cand.P)
+            if not ok:
+                ok, margin, _, _ = self.solve("bracket", above, None)
+            if self.best is best:
+                return  # infeasible just above (hi lowered) or no progress: done
 
     def certificate(self, gs: GraphSet, method_prefix: str = ""
                     ) -> tuple[Certificate | None, CheckResult | None]:
@@ -537,6 +561,11 @@ class _Engine:
                                        method=method_prefix + pooled.cand.label, created=now())
                     return cert, res
         return None, last
+
+
+def _check_budget(max_solves: int) -> None:
+    if isinstance(max_solves, bool) or not isinstance(max_solves, int) or max_solves < 0:
+        raise ArgumentError(f"max_solves must be a non-negative integer, got {max_solves!r}")
 
 
 def _check_rtol(rtol: float) -> float:
@@ -597,8 +626,7 @@ def max_certified_h(
     """
     t0 = time.perf_counter()
     rtol = _check_rtol(rtol)
-    if not isinstance(max_solves, int) or max_solves < 0:
-        raise ArgumentError(f"max_solves must be a non-negative integer, got {max_solves!r}")
+    _check_budget(max_solves)
     b = analytic_bounds(gs)
     steps: list[SearchStep] = []
     nod = spanning_tree_disproof(gs)
@@ -695,10 +723,9 @@ def max_decay_rate(
     (``P = (V V^*)^{-1}``) the closed forms of DESIGN.md section 5 are reached with no SDP.
     """
     t0 = time.perf_counter()
-    hq = to_fraction(h, "h")
-    if hq <= 0:
-        raise ArgumentError(f"h must be > 0, got {h!r}")
+    hq = to_level(h, "h")
     rtol = _check_rtol(rtol)
+    _check_budget(max_solves)
     hf = float(hq)
     b = analytic_bounds(gs, hq)
     rho_lim, kap_lim, alpha_lim = b.rho_c_limit, b.kappa_limit, b.alpha_limit
@@ -740,6 +767,11 @@ def max_decay_rate(
         engines.append(eng)
     results = [eng.certificate(gs) for eng in engines]
     (kc, _), (rc, _), (ac, ares) = results
+    # the combined-rate certificate also certifies its own rho_c and kappa: keep the best
+    if ac is not None and (rc is None or ac.rho_c > rc.rho_c):
+        rc = ac
+    if ac is not None and (kc is None or ac.kappa < kc.kappa):
+        kc = ac
     seconds = time.perf_counter() - t0
     rho = float_below(rc.rho_c) if rc else 0.0
     kap = float_above(kc.kappa) if kc else 1.0
@@ -752,8 +784,16 @@ def max_decay_rate(
                                graph_set=gs.name, paper_rates=b.paper_rates)
     reason = "every rate proved exactly by its certificate"
     if b.rates_closed_form:
-        reason += ("; the mode-wise limits are the best possible here (closed forms of "
-                   "DESIGN.md section 5)")
+        reason += ("; the mode-wise limits are the best values possible here (suprema; "
+                   "closed forms of DESIGN.md section 5)")
+    short = [name for name, got, lim in (("rho_c", rho, rho_lim), ("alpha", alpha, a_lim))
+             if lim > 0 and got < lim * (1 - rtol)]
+    if kc is not None and _dt_exponent(kap) < _dt_exponent(kap_lim) * (1 - rtol):
+        short.append("kappa")
+    if short:
+        reason += (f"; {', '.join(short)} stayed more than rtol = {rtol:g} from the limit "
+                   "(for directed switching sets the CQLF may be conservative; for a "
+                   "non-diagonalizable L the supremum is not attained)")
     return DecayRateResult(Verdict.CERTIFIED, hf, rho, kap, alpha, rho_lim, kap_lim, alpha_lim,
                            ac, rc, kc, total, tuple(steps), reason, seconds, graph_set=gs.name,
                            paper_rates=b.paper_rates)

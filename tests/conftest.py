@@ -1,0 +1,422 @@
+"""Shared oracles, hypothesis strategies and fixtures for the lmicons test suite.
+
+Everything in the "oracles" section is independent of lmicons: it uses numpy, scipy,
+networkx and exact :class:`fractions.Fraction` arithmetic only. Tests compare lmicons
+against these oracles, never against numbers copied from lmicons' own output.
+
+Conventions (as in lmicons): ``A[i][j]`` is the weight with which agent ``i`` listens to
+agent ``j`` (edge ``j -> i``) and ``L = diag(A 1) - A``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from fractions import Fraction
+
+import networkx as nx
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from hypothesis import HealthCheck, settings
+from hypothesis import strategies as st
+
+import lmicons
+
+# CI profile: reproducible (derandomized), no deadline, modest sizes. A longer random
+# search for rare failures: LMICONS_HYPOTHESIS_PROFILE=thorough python -m pytest tests
+_HEALTH = [HealthCheck.too_slow, HealthCheck.data_too_large]
+settings.register_profile("lmicons", deadline=None, max_examples=25, derandomize=True,
+                          database=None, print_blob=True, suppress_health_check=_HEALTH)
+settings.register_profile("thorough", deadline=None, max_examples=400, derandomize=False,
+                          database=None, print_blob=True, suppress_health_check=_HEALTH)
+PROFILE = os.environ.get("LMICONS_HYPOTHESIS_PROFILE", "lmicons")
+settings.load_profile(PROFILE)
+#: max_examples for the property tests that solve SDPs (kept small in CI).
+SDP_EXAMPLES = 15 if PROFILE == "lmicons" else 150
+
+#: The built-in examples the package documents.
+EXAMPLES = (
+    "directed-ring-6",
+    "directed-switching-pair",
+    "leader-chain-4",
+    "paper-example-1",
+    "paper-example-2",
+    "path-3",
+    "star-5",
+    "two-leaders",
+)
+
+#: Small rational weights for random graphs.
+WEIGHTS = (Fraction(1), Fraction(2), Fraction(1, 2), Fraction(3, 2))
+
+
+# ---------------------------------------------------------------------------- oracles
+def as_fractions(M) -> list[list[Fraction]]:
+    """A nested list of Fractions from any nested numeric table."""
+    return [[Fraction(v) for v in row] for row in M]
+
+
+def float_matrix(M) -> np.ndarray:
+    """A float numpy matrix from a nested table of Fractions (or numbers)."""
+    return np.array([[float(v) for v in row] for row in M], dtype=float)
+
+
+def laplacian_exact(A) -> list[list[Fraction]]:
+    """``L = diag(A 1) - A`` over the rationals."""
+    n = len(A)
+    A = as_fractions(A)
+    return [[(sum(A[i], Fraction(0)) if i == j else Fraction(0)) - A[i][j] for j in range(n)]
+            for i in range(n)]
+
+
+def laplacian_float(A) -> np.ndarray:
+    """``L = diag(A 1) - A`` in floating point."""
+    a = float_matrix(A)
+    return np.diag(a.sum(axis=1)) - a
+
+
+def lrat_exact(L) -> list[list[Fraction]]:
+    """Reduced generator in the coordinates ``y_i = x_i - x_n``: ``(L_ij - L_nj)``."""
+    n = len(L)
+    return [[Fraction(L[i][j]) - Fraction(L[n - 1][j]) for j in range(n - 1)]
+            for i in range(n - 1)]
+
+
+def disagreement_basis(n: int) -> np.ndarray:
+    """An n x (n-1) matrix with orthonormal columns orthogonal to ``1`` (QR, not Helmert)."""
+    Q, _ = np.linalg.qr(np.column_stack([np.ones(n), np.eye(n)[:, : n - 1]]))
+    return Q[:, 1:]
+
+
+def reduced_eigenvalues(L: np.ndarray) -> np.ndarray:
+    """Eigenvalues of ``L`` restricted to the quotient by ``1`` (one zero eigenvalue removed)."""
+    L = np.asarray(L, dtype=float)
+    Q = disagreement_basis(L.shape[0])
+    return np.linalg.eigvals(Q.T @ L @ Q)
+
+
+def h_nec_oracle(laplacians) -> float:
+    """``min_s min_i 2 Re(lambda_i) / |lambda_i|^2`` over the reduced spectra (numpy)."""
+    out = math.inf
+    for L in laplacians:
+        ev = reduced_eigenvalues(L)
+        out = min(out, float(np.min(2 * ev.real / np.abs(ev) ** 2)))
+    return out
+
+
+def undirected_h_star(laplacians) -> float:
+    """Undirected oracle: ``min_s 2 / lambda_max(L_s)`` (symmetric eigensolver)."""
+    return min(2.0 / float(np.linalg.eigvalsh(np.asarray(L, dtype=float))[-1])
+               for L in laplacians)
+
+
+def rate_limits_oracle(laplacians, h: float) -> tuple[float, float]:
+    """Mode-wise rate limits ``(min Re(lambda), max |1 - h lambda|^2)`` over all modes."""
+    rho, kap = math.inf, 0.0
+    for L in laplacians:
+        ev = reduced_eigenvalues(L)
+        rho = min(rho, float(np.min(ev.real)))
+        kap = max(kap, float(np.max(np.abs(1 - h * ev) ** 2)))
+    return rho, kap
+
+
+def has_spanning_tree_oracle(A) -> bool:
+    """Directed spanning tree test by brute-force reachability in networkx.
+
+    Information flows ``j -> i`` when ``A[i][j] > 0``; a spanning tree exists iff some
+    agent reaches every other agent.
+    """
+    n = len(A)
+    g = nx.DiGraph()
+    g.add_nodes_from(range(n))
+    g.add_edges_from((j, i) for i in range(n) for j in range(n) if i != j and A[i][j] > 0)
+    return any(len(nx.descendants(g, r)) == n - 1 for r in range(n))
+
+
+def fraction_det(M) -> Fraction:
+    """Determinant by Gaussian elimination over the rationals (with row swaps)."""
+    a = as_fractions(M)
+    n = len(a)
+    det = Fraction(1)
+    for c in range(n):
+        p = next((r for r in range(c, n) if a[r][c] != 0), None)
+        if p is None:
+            return Fraction(0)
+        if p != c:
+            a[c], a[p] = a[p], a[c]
+            det = -det
+        det *= a[c][c]
+        for r in range(c + 1, n):
+            f = a[r][c] / a[c][c]
+            if f:
+                for k in range(c, n):
+                    a[r][k] -= f * a[c][k]
+    return det
+
+
+def is_pd_sylvester(M) -> bool:
+    """Exact positive definiteness of a symmetric rational matrix: every leading principal
+    minor, computed as a separate determinant, is positive (Sylvester's criterion)."""
+    a = as_fractions(M)
+    n = len(a)
+    if any(a[i][j] != a[j][i] for i in range(n) for j in range(n)):
+        return False
+    return all(fraction_det([row[:k] for row in a[:k]]) > 0 for k in range(1, n + 1))
+
+
+def mat_mul(A, B) -> list[list[Fraction]]:
+    n, m, p = len(A), len(B), len(B[0])
+    return [[sum((A[i][k] * B[k][j] for k in range(m)), Fraction(0)) for j in range(p)]
+            for i in range(n)]
+
+
+def transpose(A) -> list[list[Fraction]]:
+    return [list(r) for r in zip(*A, strict=True)]
+
+
+def independent_check(graph_adjacency, h, rho_c, kappa, P) -> bool:
+    """Re-prove a CQLF certificate from scratch with Fractions only (no lmicons, no FLINT).
+
+    ``P`` is in the basis ``y_i = x_i - x_n``; the claim is ``P > 0`` and, for every graph,
+    ``Lrat^T P + P Lrat - 2 rho_c P > 0`` and ``kappa P - A^T P A > 0`` with
+    ``A = I - h Lrat``.
+    """
+    h, rho_c, kappa = Fraction(h), Fraction(rho_c), Fraction(kappa)
+    P = as_fractions(P)
+    k = len(P)
+    if not is_pd_sylvester(P):
+        return False
+    for A in graph_adjacency:
+        Lr = lrat_exact(laplacian_exact(A))
+        LtP = mat_mul(transpose(Lr), P)
+        PL = mat_mul(P, Lr)
+        ct = [[LtP[i][j] + PL[i][j] - 2 * rho_c * P[i][j] for j in range(k)] for i in range(k)]
+        if not is_pd_sylvester(ct):
+            return False
+        Ad = [[(Fraction(1) if i == j else Fraction(0)) - h * Lr[i][j] for j in range(k)]
+              for i in range(k)]
+        AtPA = mat_mul(mat_mul(transpose(Ad), P), Ad)
+        dt = [[kappa * P[i][j] - AtPA[i][j] for j in range(k)] for i in range(k)]
+        if not is_pd_sylvester(dt):
+            return False
+    return True
+
+
+def independent_check_certificate(cert) -> bool:
+    """:func:`independent_check` applied to an lmicons certificate's data."""
+    return independent_check(cert.graph_set.adjacency, cert.h, cert.rho_c, cert.kappa, cert.P)
+
+
+def switching_products_spectral_radius(laplacians, h: float, max_len: int) -> float:
+    """Largest spectral radius (on the disagreement subspace) of every product of DT maps
+    ``I - h L_s`` of length ``1..max_len``: brute force over all switching words."""
+    n = np.asarray(laplacians[0]).shape[0]
+    Q = disagreement_basis(n)
+    maps = [Q.T @ (np.eye(n) - h * np.asarray(L, dtype=float)) @ Q for L in laplacians]
+    M = np.stack(maps)
+    worst = 0.0
+    for k in range(1, max_len + 1):
+        worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(M)))))
+        if k < max_len:
+            M = np.concatenate([M @ A for A in maps])
+    return worst
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Outcome of :func:`simulate_switched`.
+
+    ``worst_excess`` is ``max over steps of ln V(y(t)) - ln(exp(-2 rho_c t_c) kappa^t_d
+    V(y(0)))``; ``log_bound`` the final ``ln(exp(-2 rho_c t_c) kappa^t_d)``;
+    ``log_spread_ratio`` is ``ln((max x - min x)(T) / (max x - min x)(0))``.
+    """
+
+    worst_excess: float
+    log_bound: float
+    t_c: float
+    t_d: int
+    log_spread_ratio: float
+
+
+def simulate_switched(adjacency, h, P, rho_c, kappa, rng, segments: int = 60,
+                      ct_scale: float = 1.0, dt_block: int = 1) -> Simulation:
+    """Simulate ``x`` under random switching between the CT modes ``dx/dt = -L_s x``
+    (random durations, ``scipy.linalg.expm``) and the DT modes ``x+ = (I - h L_s) x``
+    (blocks of 1..dt_block steps), from a random ``x0``, checking after *every* step the
+    certified bound ``V(y(t)) <= exp(-2 rho_c t_c) kappa^t_d V(y(0))`` with
+    ``V(y) = y^T P y``, ``y_i = x_i - x_n``.
+
+    The dynamics commute with adding a constant to every agent and with scaling, so after
+    each step ``x`` is shifted by ``-x_n 1`` and normalised (the scale is tracked in logs):
+    long runs neither underflow nor lose the disagreement to cancellation.
+    """
+    Ls = [laplacian_float(A) for A in adjacency]
+    n = Ls[0].shape[0]
+    Pf = float_matrix(P)
+    h, rho_c, kappa = float(h), float(rho_c), float(kappa)
+    log_kappa = math.log(kappa)
+    x = rng.standard_normal(n)
+    log_scale = 0.0
+
+    def log_v(vec) -> float:
+        y = vec[:-1] - vec[-1]
+        v = float(y @ Pf @ y)
+        return math.log(v) + 2 * log_scale if v > 0 else -math.inf
+
+    def spread(vec) -> float:
+        return float(vec.max() - vec.min())
+
+    log_spread0 = math.log(spread(x))
+    log_bound = 0.0
+    log_v0 = log_v(x)
+    worst = -math.inf
+    t_c, t_d = 0.0, 0
+    for _ in range(segments):
+        s = int(rng.integers(len(Ls)))
+        if rng.random() < 0.5:
+            tau = float(rng.exponential(ct_scale))
+            x = sla.expm(-tau * Ls[s]) @ x
+            t_c += tau
+            log_bound += -2 * rho_c * tau
+            worst = max(worst, log_v(x) - log_v0 - log_bound)
+        else:
+            A = np.eye(n) - h * Ls[s]
+            for _ in range(int(rng.integers(1, dt_block + 1))):
+                x = A @ x
+                t_d += 1
+                log_bound += log_kappa
+                worst = max(worst, log_v(x) - log_v0 - log_bound)
+        x = x - x[-1]
+        norm = float(np.linalg.norm(x))
+        if norm == 0.0:  # exact consensus (e.g. a dead-beat DT step): V = 0 from now on
+            return Simulation(worst, log_bound, t_c, t_d, -math.inf)
+        x = x / norm
+        log_scale += math.log(norm)
+    log_spread = math.log(spread(x)) + log_scale
+    return Simulation(worst, log_bound, t_c, t_d, log_spread - log_spread0)
+
+
+# ---------------------------------------------------------------------------- strategies
+@dataclass(frozen=True)
+class Spec:
+    """A random graph set: Fraction adjacency matrices plus the undirected flag."""
+
+    mats: tuple[tuple[tuple[Fraction, ...], ...], ...]
+    undirected: bool
+
+    @property
+    def n(self) -> int:
+        return len(self.mats[0])
+
+    def graph_set(self) -> lmicons.GraphSet:
+        return lmicons.GraphSet.from_adjacency(
+            [[list(r) for r in A] for A in self.mats],
+            directed=False if self.undirected else None)
+
+    def laplacians(self) -> list[np.ndarray]:
+        return [laplacian_float(A) for A in self.mats]
+
+    def all_spanning_trees(self) -> bool:
+        return all(has_spanning_tree_oracle(A) for A in self.mats)
+
+
+@st.composite
+def adjacency_matrices(draw, n: int, undirected: bool, tree: bool) -> tuple:
+    """One random adjacency matrix on n agents with weights from :data:`WEIGHTS`.
+
+    With ``tree`` a random spanning tree (a random parent for each agent in a random
+    order) is added first, so the graph surely has a directed spanning tree.
+    """
+    w = st.sampled_from(WEIGHTS)
+    A = [[Fraction(0)] * n for _ in range(n)]
+    if tree:
+        order = draw(st.permutations(range(n)))
+        for k in range(1, n):
+            parent = order[draw(st.integers(0, k - 1))]
+            A[order[k]][parent] = draw(w)  # order[k] listens to its parent
+    extra = draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1), w),
+                          max_size=n))
+    for i, j, v in extra:
+        if i != j:
+            A[i][j] = v
+    if undirected:
+        for i in range(n):
+            for j in range(i):
+                A[i][j] = A[j][i] = max(A[i][j], A[j][i])
+    return tuple(tuple(r) for r in A)
+
+
+@st.composite
+def graph_set_specs(draw, min_n: int = 3, max_n: int = 6, max_m: int = 3,
+                    trees: bool | None = True, undirected: bool | None = None) -> Spec:
+    """Random small graph sets: n agents, m graphs, directed or undirected.
+
+    ``trees=True`` forces a spanning tree in every graph; ``None`` leaves it to chance
+    (some graphs may lack one); ``False`` forces at least one graph without a spanning
+    tree (one agent of one graph is cut off: it hears no one and no one hears it).
+    """
+    n = draw(st.integers(min_n, max_n))
+    m = draw(st.integers(1, max_m))
+    und = draw(st.booleans()) if undirected is None else undirected
+    mats = []
+    for _ in range(m):
+        tree = True if trees else draw(st.sampled_from([True, True, False]))
+        mats.append(draw(adjacency_matrices(n, und, tree)))
+    if trees is False:
+        # make one agent of one graph isolated: nobody hears it and it hears nobody
+        s = draw(st.integers(0, m - 1))
+        v = draw(st.integers(0, n - 1))
+        A = [list(r) for r in mats[s]]
+        for j in range(n):
+            A[v][j] = Fraction(0)
+            A[j][v] = Fraction(0)
+        mats[s] = tuple(tuple(r) for r in A)
+    return Spec(tuple(mats), und)
+
+
+def rational_fraction_of(x: float, t: Fraction) -> Fraction:
+    """A short rational close to ``t * x`` (8 significant digits, rounded down)."""
+    q = Fraction(t) * Fraction(x)
+    if q <= 0:
+        return Fraction(0)
+    e = 8 - 1 - math.floor(math.log10(q))
+    scale = Fraction(10) ** e
+    return Fraction(math.floor(q * scale)) / scale
+
+
+# ---------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="session")
+def example():
+    """Factory: ``example(name)`` returns the built-in GraphSet (cached per session)."""
+    cache: dict[str, lmicons.GraphSet] = {}
+
+    def get(name: str) -> lmicons.GraphSet:
+        if name not in cache:
+            cache[name] = lmicons.GraphSet.example(name)
+        return cache[name]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def paper1_certificate(example):
+    """Certificate of paper Example 1 at h = 0.4056 (from :func:`lmicons.certify`)."""
+    r = lmicons.certify(example("paper-example-1"), "0.4056")
+    assert r.verdict is lmicons.Verdict.CERTIFIED
+    return r.certificate
+
+
+@pytest.fixture(scope="session")
+def path3_kappa_certificate(example):
+    """Certificate of path-3 at h = 0.6 with kappa = 0.65 (true factor 0.64)."""
+    r = lmicons.certify(example("path-3"), "0.6", kappa="0.65")
+    assert r.verdict is lmicons.Verdict.CERTIFIED
+    return r.certificate
+
+
+@pytest.fixture(scope="session")
+def switching_pair_max_h(example):
+    """``max_certified_h`` of the directed switching pair (SDP search), computed once."""
+    return lmicons.max_certified_h(example("directed-switching-pair"))

@@ -1,0 +1,330 @@
+"""The lmicons command (lmicons.cli.main): exit codes, --json output, files, errors."""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+from conftest import EXAMPLES, undirected_h_star
+
+import lmicons
+from lmicons.cli import main
+
+
+def run(*argv):
+    """Run the CLI in-process; return (exit code, stdout, stderr)."""
+    out, err = io.StringIO(), io.StringIO()
+    code = main(list(argv), stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def run_json(*argv):
+    code, out, err = run(*argv, "--json")
+    return code, json.loads(out), err
+
+
+# ---------------------------------------------------------------------------- exit codes
+def test_certify_exit_code_0_when_certified():
+    """certify path-3 --h 0.6: exit 0, first line names the verdict and exact h."""
+    code, out, err = run("certify", "path-3", "--h", "0.6")
+    assert code == 0
+    assert out.splitlines()[0] == "CERTIFIED: path-3 at h = 3/5"
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(("argv", "kind"), [
+    (["certify", "two-leaders", "--h", "0.1"], "no-spanning-tree"),
+    (["certify", "path-3", "--h", "2/3"], "dt-mode-not-converging"),
+    (["certify", "path-3", "--h", "0.6", "--kappa", "0.16"], "dt-factor-too-low"),
+])
+def test_certify_exit_code_1_when_disproved(argv, kind):
+    """Disproved claims exit 1 and say why in the JSON output."""
+    code, out, _ = run(*argv)
+    assert code == 1 and out.startswith("DISPROVED")
+    code, d, _ = run_json(*argv)
+    assert code == 1 and d["verdict"] == "DISPROVED" and d["disproof"]["kind"] == kind
+
+
+def test_certify_exit_code_3_when_inconclusive():
+    """--no-sdp on the directed switching pair at h = 0.7 is INCONCLUSIVE (exit 3), while
+    the same claim with the SDP is certified (exit 0)."""
+    code, out, _ = run("certify", "directed-switching-pair", "--h", "0.7", "--no-sdp")
+    assert code == 3 and out.startswith("INCONCLUSIVE")
+    code, _, _ = run("certify", "directed-switching-pair", "--h", "0.7")
+    assert code == 0
+
+
+def test_certify_json_has_documented_keys():
+    """--json output parses and holds the verdict, exact numbers and the certificate."""
+    code, d, _ = run_json("certify", "paper-example-1", "--h", "0.4056")
+    assert code == 0
+    for key in ("verdict", "reason", "graph_set", "h", "rho_c", "kappa", "margins", "method",
+                "sdp_solves", "disproof", "check", "certificate"):
+        assert key in d
+    assert d["verdict"] == "CERTIFIED" and d["h"] == "507/1250"
+    assert d["check"]["valid"] is True
+    assert d["certificate"]["format"] == "lmicons-certificate/1"
+
+
+# ---------------------------------------------------------------------------- save/check
+def test_certify_save_then_check(tmp_path):
+    """certify --save F writes a certificate; check F exits 0 and re-proves it."""
+    f = tmp_path / "ex1.json"
+    code, _, err = run("certify", "paper-example-1", "--h", "0.4056", "--save", str(f))
+    assert code == 0 and f.exists() and str(f) in err
+    code, out, _ = run("check", str(f))
+    assert code == 0 and out.startswith("VALID")
+    code, d, _ = run_json("check", str(f))
+    assert code == 0
+    assert d["valid"] is True and d["checks"] and "claim" in d
+    assert lmicons.check(f).valid
+
+
+def test_check_tampered_file_exits_1(tmp_path):
+    """A certificate whose h was raised above h_nec fails check with exit 1."""
+    f = tmp_path / "c.json"
+    assert run("certify", "paper-example-1", "--h", "0.4056", "--save", str(f))[0] == 0
+    d = json.loads(f.read_text())
+    d["h"] = "9/10"
+    f.write_text(json.dumps(d))
+    code, out, _ = run("check", str(f))
+    assert code == 1 and out.startswith("INVALID")
+    code, d, _ = run_json("check", str(f))
+    assert code == 1 and d["valid"] is False and d["reason"]
+
+
+@pytest.mark.parametrize("text", ["{not json", "[]", '{"h": "1"}'])
+def test_check_malformed_file_exits_1(tmp_path, text):
+    """A malformed certificate file is INVALID (exit 1) with a reason, also with --json."""
+    f = tmp_path / "bad.json"
+    f.write_text(text)
+    code, out, err = run("check", str(f))
+    assert code == 1 and out.startswith("INVALID") and "Traceback" not in err
+    code, d, _ = run_json("check", str(f))
+    assert code == 1 and d["valid"] is False and d["reason"]
+
+
+def test_save_without_certificate_writes_nothing(tmp_path):
+    """--save on a disproved claim writes no file and says so on stderr."""
+    f = tmp_path / "none.json"
+    code, _, err = run("certify", "two-leaders", "--h", "0.1", "--save", str(f))
+    assert code == 1 and not f.exists()
+    assert "no certificate" in err
+
+
+@pytest.mark.parametrize("argv", [
+    ["max-h", "star-5", "--quiet"],
+    ["max-h", "directed-switching-pair", "--quiet", "--rtol", "1e-4"],
+    ["rate", "path-3", "--h", "0.6", "--quiet"],
+])
+def test_search_save_then_check(tmp_path, argv):
+    """max-h / rate --save F then check F exits 0; the file holds the reported h."""
+    f = tmp_path / "cert.json"
+    code, _, _ = run(*argv, "--save", str(f))
+    assert code == 0
+    assert run("check", str(f))[0] == 0
+    if argv[0] == "rate":
+        assert json.loads(f.read_text())["h"] == "3/5"
+
+
+# ---------------------------------------------------------------------------- searches
+def test_max_h_json_matches_oracle():
+    """max-h path-3 --json: h_lo within 1e-6 of 2/lambda_n = 2/3 (numpy), documented keys."""
+    code, d, _ = run_json("max-h", "path-3", "--quiet")
+    assert code == 0
+    for key in ("verdict", "h_lo", "h_lo_exact", "h_hi", "h_hi_basis", "gap", "h_nec",
+                "paper_bound", "sdp_solves", "trace", "certificate"):
+        assert key in d
+    oracle = undirected_h_star(lmicons.GraphSet.example("path-3").laplacians)
+    assert oracle * (1 - 1e-6) <= d["h_lo"] <= oracle
+    assert d["h_hi"] >= oracle * (1 - 1e-12)
+
+
+def test_max_h_progress_and_trace():
+    """Without --quiet a progress line per step goes to stderr; --trace prints the trace."""
+    code, out, err = run("max-h", "directed-switching-pair", "--trace", "--rtol", "1e-4")
+    assert code == 0
+    assert "step" in err and "bracket" in err
+    assert "search trace" in out and "exact-check" in out
+    code, _, err = run("max-h", "path-3", "--quiet")
+    assert code == 0 and err == ""
+
+
+def test_max_h_disproved_exits_1():
+    """max-h on a set without spanning tree exits 1."""
+    assert run("max-h", "two-leaders", "--quiet")[0] == 1
+
+
+def test_rate_json():
+    """rate path-3 --h 0.6 --json: kappa is the true 0.64 and rho_c = lambda_2 = 1."""
+    code, d, _ = run_json("rate", "path-3", "--h", "0.6", "--quiet")
+    assert code == 0
+    for key in ("verdict", "rho_c", "kappa", "alpha", "rho_c_limit", "kappa_limit",
+                "certificate", "rho_c_certificate", "kappa_certificate"):
+        assert key in d
+    assert d["kappa"] == pytest.approx(0.64, rel=1e-6)
+    assert d["rho_c"] == pytest.approx(1.0, rel=1e-6)
+
+
+def test_bounds_text_and_json():
+    """bounds prints h_nec; --json holds the documented keys and the h = 0.6 rate limits."""
+    code, out, _ = run("bounds", "paper-example-1")
+    assert code == 0 and "h_nec" in out and "Theorem 2" in out
+    code, d, _ = run_json("bounds", "path-3", "--h", "0.6")
+    assert code == 0
+    assert d["h_nec"] == pytest.approx(2 / 3)
+    assert d["kappa_limit"] == pytest.approx(0.64)
+    assert d["paper_rates"]["kappa"] == pytest.approx(0.16)
+
+
+def _reject_constant(name):
+    raise ValueError(f"non-standard JSON constant {name}")
+
+
+@pytest.mark.parametrize("argv", [
+    ["certify", "two-leaders", "--h", "0.1"],
+    ["certify", "directed-switching-pair", "--h", "0.7", "--no-sdp"],
+    ["bounds", "two-leaders", "--h", "0.1"],
+    ["max-h", "path-3", "--quiet"],
+    ["rate", "path-3", "--h", "2/3", "--quiet"],
+])
+def test_json_output_is_standard_json(argv):
+    """--json output has no NaN/Infinity (strict JSON parsers reject them)."""
+    _, out, _ = run(*argv, "--json")
+    json.loads(out, parse_constant=_reject_constant)
+
+
+@pytest.mark.parametrize("argv", [
+    ["max-h", "leader-chain-4", "--quiet"],
+    ["rate", "leader-chain-4", "--h", "0.3", "--quiet"],
+])
+def test_json_output_of_searches_is_standard_json(argv):
+    """--json output of the searches parses with a strict JSON parser."""
+    _, out, _ = run(*argv, "--json")
+    json.loads(out, parse_constant=_reject_constant)
+
+
+# ---------------------------------------------------------------------------- examples
+def test_examples_lists_every_builtin():
+    """examples prints every built-in example; --json gives them with sizes."""
+    code, out, _ = run("examples")
+    assert code == 0
+    for name in EXAMPLES:
+        assert name in out
+    code, rows, _ = run_json("examples")
+    assert code == 0
+    assert sorted(r["name"] for r in rows) == sorted(EXAMPLES)
+    by_name = {r["name"]: r for r in rows}
+    assert by_name["paper-example-2"]["agents"] == 6
+    assert by_name["paper-example-2"]["graphs"] == 3
+    assert by_name["paper-example-2"]["kind"] == "undirected"
+
+
+# ---------------------------------------------------------------------------- input errors
+def test_unknown_example_exits_2_with_message():
+    """An unknown graph-set name: exit 2, one-line message naming it, no traceback."""
+    code, out, err = run("certify", "no-such-set", "--h", "0.1")
+    assert code == 2
+    assert out == ""
+    assert "no-such-set" in err and "paper-example-1" in err
+    assert "Traceback" not in err
+    assert err.startswith("lmicons: error:")
+
+
+@pytest.mark.parametrize("argv", [
+    ["certify", "path-3", "--h", "abc"],
+    ["certify", "path-3", "--h", "0"],
+    ["certify", "path-3", "--h", "-1"],
+    ["certify", "path-3", "--h", "nan"],
+    ["certify", "path-3", "--h", "0.1", "--kappa", "2"],
+    ["certify", "path-3", "--h", "0.1", "--rho-c", "-1"],
+    ["max-h", "path-3", "--rtol", "0"],
+    ["rate", "path-3", "--h", "0"],
+    ["bounds", "path-3", "--h", "-2"],
+])
+def test_bad_numbers_exit_2(argv):
+    """Out-of-range or non-numeric arguments exit 2 with an error message."""
+    code, out, err = run(*argv)
+    assert code == 2
+    assert err.startswith("lmicons: error:") and "Traceback" not in err
+
+
+def test_missing_file_exits_2(tmp_path):
+    """check on a file that does not exist exits 2 with the path in the message."""
+    code, _, err = run("check", str(tmp_path / "missing.json"))
+    assert code == 2 and "missing.json" in err
+
+
+def test_usage_error_exits_2():
+    """A missing required option is a usage error: exit 2."""
+    assert run("certify", "path-3")[0] == 2
+    assert run("no-such-command")[0] == 2
+
+
+def test_usage_error_message_goes_to_the_given_stderr():
+    """main(stderr=...) receives the usage message of a usage error."""
+    code, _, err = run("certify", "path-3")
+    assert code == 2 and "--h" in err
+
+
+def test_version():
+    """--version exits 0 and prints the version to the given stdout."""
+    out = io.StringIO()
+    code = main(["--version"], stdout=out, stderr=io.StringIO())
+    assert code == 0
+    assert lmicons.__version__ in out.getvalue()
+
+
+def test_graph_file_argument_and_diagonal_warning(tmp_path):
+    """A JSON graph-set file works as GRAPHS; a diagonal entry is reported as a warning."""
+    f = tmp_path / "k3.json"
+    f.write_text(json.dumps({"directed": False, "graphs": {
+        "K3": {"adjacency": [[5, 1, 1], [1, 0, 1], [1, 1, 0]]}}}))
+    code, out, err = run("certify", str(f), "--h", "0.5")
+    assert code == 0 and out.startswith("CERTIFIED: k3")
+    assert "lmicons: warning:" in err and "diagonal" in err
+
+
+def test_invalid_graph_file_exits_2(tmp_path):
+    """A graph file with a negative weight exits 2, naming the graph and entry."""
+    f = tmp_path / "neg.yaml"
+    f.write_text("nodes: [a, b]\ngraphs:\n  G:\n    edges:\n      - [a, b, -1]\n")
+    code, _, err = run("certify", str(f), "--h", "0.1")
+    assert code == 2 and "'G'" in err and ">= 0" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("command", ["check", "certify"])
+def test_binary_file_does_not_crash_the_cli(tmp_path, command):
+    """A binary file is an input error, reported without a traceback."""
+    f = tmp_path / "binary.json"
+    f.write_bytes(b"\xff\xfe\x00\x01")
+    argv = ["check", str(f)] if command == "check" else ["certify", str(f), "--h", "0.1"]
+    code, _, err = run(*argv)
+    assert code in (1, 2) and "Traceback" not in err
+
+
+def test_huge_h_does_not_crash_the_cli():
+    """--h 1e400 is far above h_nec: DISPROVED (1) or rejected (2), no exception."""
+    code, _, _ = run("certify", "path-3", "--h", "1e400")
+    assert code in (1, 2)
+
+
+@pytest.mark.skipif(shutil.which("lmicons") is None, reason="console script not on PATH")
+def test_console_script_runs():
+    """The installed `lmicons` console script runs and lists the examples (exit 0)."""
+    proc = subprocess.run(["lmicons", "examples"], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == 0
+    assert "paper-example-1" in proc.stdout
+
+
+def test_module_main_is_the_cli():
+    """python -m lmicons.cli behaves like the console script (unknown example: exit 2)."""
+    proc = subprocess.run([sys.executable, "-m", "lmicons.cli", "certify", "nope", "--h", "1"],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 2
+    assert "nope" in proc.stderr and "Traceback" not in proc.stderr
