@@ -59,6 +59,12 @@ class GraphBounds:
         converges iff ``h < h_nec``.
     max_degree : float
         ``max_i d_ii``.
+
+    Examples
+    --------
+    >>> g = analytic_bounds(GraphSet.example("path-3")).graphs[0]
+    >>> g.graph, [round(z.real, 6) for z in g.eigenvalues], round(g.h_nec, 6), g.max_degree
+    ('P3', [1.0, 3.0], 0.666667, 2.0)
     """
 
     graph: str
@@ -87,6 +93,12 @@ class PaperRates:
     alpha : float
         The paper's combined rate ``min(rho_c, ln(1/kappa)/2)``.
     formula : str
+
+    Examples
+    --------
+    >>> p = analytic_bounds(GraphSet.example("path-3"), h=0.6).paper_rates
+    >>> p.theorem, round(p.kappa, 6)              # the true DT factor is 0.64
+    ('Theorem 1', 0.16)
     """
 
     theorem: str
@@ -135,6 +147,14 @@ class AnalyticBounds:
         True when these limits are the best certifiable rates (undirected sets, one digraph).
     paper_rates : PaperRates or None
         The paper's printed rate formulas at ``h`` (undirected sets only).
+
+    Examples
+    --------
+    >>> b = analytic_bounds(GraphSet.example("path-3"), h=0.6)
+    >>> b.paper_theorem, round(b.h_nec, 6), b.h_nec_graph, b.consensus_possible
+    ('Theorem 1', 0.666667, 'P3', True)
+    >>> round(b.rho_c_limit, 6), round(b.kappa_limit, 6), b.rates_closed_form
+    (1.0, 0.64, True)
     """
 
     graph_set: str
@@ -233,6 +253,10 @@ def _h_nec_mode(eigs: tuple[complex, ...]) -> float:
 def necessary_h(gs: GraphSet) -> tuple[float, str | None]:
     """The necessary limit ``h_nec`` and the graph that sets it.
 
+    Parameters
+    ----------
+    gs : GraphSet
+
     Returns
     -------
     (float, str or None)
@@ -249,6 +273,24 @@ def necessary_h(gs: GraphSet) -> tuple[float, str | None]:
 
 def mode_rate_limits(gs: GraphSet, h: float) -> tuple[float, float]:
     """Mode-wise rate limits at ``h``: ``(min_s min Re(lambda), max_s max |1 - h lambda|^2)``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : float, str or Fraction
+        Sampling period (read as in :func:`analytic_bounds`).
+
+    Returns
+    -------
+    (float, float)
+        ``(rho_c_limit, kappa_limit)`` of :class:`AnalyticBounds`: no common quadratic
+        Lyapunov function certifies a larger CT rate or a smaller DT factor. When some graph
+        has no spanning tree they are ``0.0`` and at least ``1.0``.
+
+    Raises
+    ------
+    ArgumentError
+        If ``h`` is not a positive finite number.
 
     Examples
     --------

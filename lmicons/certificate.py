@@ -49,7 +49,16 @@ VERSION = "0.1.0"
 
 
 class Verdict(enum.Enum):
-    """The three answers lmicons gives."""
+    """The three answers lmicons gives.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> lmicons.certify(GraphSet.example("path-3"), "0.6").verdict
+    <Verdict.CERTIFIED: 'certified'>
+    >>> Verdict("disproved"), str(Verdict.INCONCLUSIVE)
+    (<Verdict.DISPROVED: 'disproved'>, 'INCONCLUSIVE')
+    """
 
     CERTIFIED = "certified"
     DISPROVED = "disproved"
@@ -228,6 +237,20 @@ class Certificate:
 def dumps(obj: Any, indent: int = 1) -> str:
     """JSON text with every list of scalars (a matrix row) on one line, for human readers.
 
+    Parameters
+    ----------
+    obj : object
+        JSON-ready data: dicts (keys written with ``str``), lists, tuples and scalars that
+        :func:`json.dumps` accepts, e.g. the ``to_dict()`` of a result.
+    indent : int
+        Spaces per nesting level.
+
+    Returns
+    -------
+    str
+        The JSON text, ending with a newline. Non-finite floats are written as ``null``
+        (strict JSON has no NaN or Infinity).
+
     Examples
     --------
     >>> print(dumps({"P": [["1", "0"], ["0", "1"]]}), end="")
@@ -257,6 +280,17 @@ def dumps(obj: Any, indent: int = 1) -> str:
 
 def load_certificate(path: str | Path) -> Certificate:
     """Read a certificate file written by :meth:`Certificate.save`.
+
+    Parameters
+    ----------
+    path : str or Path
+        A JSON certificate file (format ``lmicons-certificate/1``). Numbers are read
+        exactly.
+
+    Returns
+    -------
+    Certificate
+        Not yet checked: call :meth:`Certificate.check` or :func:`check` to re-prove it.
 
     Raises
     ------
@@ -338,6 +372,15 @@ class Disproof:
     method : str
         How it was proved: ``"combinatorial"`` (condensation), ``"Schur-Cohn (exact)"`` or
         ``"arb root enclosure"``.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> d = lmicons.certify(GraphSet.example("path-3"), "0.7").disproof   # h_nec = 2/3
+    >>> d.kind, d.graph, d.mode, d.method
+    ('dt-mode-not-converging', 'P3', 'DT', 'Schur-Cohn (exact)')
+    >>> d.eigenvalue
+    (3+0j)
     """
 
     kind: str
@@ -378,6 +421,13 @@ class SearchStep:
         The bracket after the step.
     seconds : float
     note : str
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> step = lmicons.max_certified_h(GraphSet.example("path-3")).trace[0]
+    >>> step.index, step.kind, step.status, step.note
+    (1, 'candidate', 'no-sdp', '[h] P = I')
     """
 
     index: int
@@ -431,6 +481,15 @@ class CertifyResult:
     method : str
     sdp_solves : int
     seconds : float
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> r = lmicons.certify(GraphSet.example("path-3"), "0.6")
+    >>> r.verdict.name, r.h_exact, r.method, r.sdp_solves
+    ('CERTIFIED', Fraction(3, 5), 'P = I', 0)
+    >>> r.check.valid, r.disproof is None
+    (True, True)
     """
 
     verdict: Verdict
@@ -506,6 +565,15 @@ class MaxHResult:
     rtol : float
     seconds : float
     disproof : Disproof or None
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> r = lmicons.max_certified_h(GraphSet.example("path-3"))       # h_nec = 2/3
+    >>> r.verdict.name, round(r.h_lo, 6), round(r.h_hi, 6), r.h_hi_basis
+    ('CERTIFIED', 0.666667, 0.666667, 'h_nec')
+    >>> r.gap < r.rtol
+    True
     """
 
     verdict: Verdict
@@ -589,6 +657,15 @@ class DecayRateResult:
     trace : tuple of SearchStep
     reason : str
     seconds : float
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> r = lmicons.max_decay_rate(GraphSet.example("path-3"), "0.6")
+    >>> r.verdict.name, round(r.kappa, 6), round(r.kappa_limit, 6)
+    ('CERTIFIED', 0.64, 0.64)
+    >>> r.certificate.check().valid
+    True
     """
 
     verdict: Verdict

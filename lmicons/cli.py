@@ -162,7 +162,21 @@ def _cmd_examples(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``lmicons`` command."""
+    """The argument parser of the ``lmicons`` command.
+
+    Subcommands ``bounds``, ``certify``, ``max-h``, ``rate``, ``check`` and ``examples``; each
+    sets ``func`` to its handler, which :func:`main` calls.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+
+    Examples
+    --------
+    >>> args = build_parser().parse_args(["certify", "path-3", "--h", "0.6"])
+    >>> args.command, args.graphs, args.h, args.kappa
+    ('certify', 'path-3', '0.6', '1')
+    """
     p = argparse.ArgumentParser(
         prog="lmicons",
         description="Exactly re-checked certificates for the consensus of switched "
@@ -227,6 +241,21 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
          stderr: TextIO | None = None) -> int:
     """Run the ``lmicons`` command; returns the exit code.
 
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name (default ``sys.argv[1:]``).
+    stdout, stderr : text stream, optional
+        Where output and messages go (default ``sys.stdout`` / ``sys.stderr``).
+
+    Returns
+    -------
+    int
+        0 certified / valid, 1 disproved / invalid, 3 inconclusive, 2 usage or input error.
+        Input errors (:class:`~lmicons.errors.LmiconsError`, ``OSError``) are reported as
+        one line on ``stderr``, not raised; an :class:`~lmicons.errors.LmiconsWarning` is
+        printed as a warning line.
+
     Examples
     --------
     >>> import io
@@ -235,6 +264,11 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
     0
     >>> out.getvalue().splitlines()[0]
     'CERTIFIED: path-3 at h = 3/5'
+    >>> err = io.StringIO()
+    >>> main(["certify", "no-such-set", "--h", "0.6"], stdout=out, stderr=err)
+    2
+    >>> err.getvalue()[:47]
+    "lmicons: error: 'no-such-set' is neither a file"
     """
     out = stdout if stdout is not None else sys.stdout
     err = stderr if stderr is not None else sys.stderr

@@ -45,6 +45,16 @@ _SCREEN = 1e-4
 def spanning_tree_disproof(gs: GraphSet) -> Disproof | None:
     """Disproof when some graph has no directed spanning tree, else None.
 
+    Parameters
+    ----------
+    gs : GraphSet
+
+    Returns
+    -------
+    Disproof or None
+        For the first graph without a spanning tree: ``kind="no-spanning-tree"``, CT mode,
+        the groups that hear no one else in ``detail``; None when every graph has one.
+
     Examples
     --------
     >>> gs = GraphSet.from_adjacency([[[0, 0, 0], [1, 0, 0], [0, 0, 0]]])
@@ -79,6 +89,14 @@ def dt_mode_disproof(gs: GraphSet, h: Fraction) -> Disproof | None:
     gs : GraphSet
         Every graph should have a spanning tree (check that first).
     h : Fraction
+        Sampling period.
+
+    Returns
+    -------
+    Disproof or None
+        For the first graph whose ``I - h Lrat_s`` has an eigenvalue of modulus ``>= 1``:
+        ``kind="dt-mode-not-converging"`` with the (floating-point) eigenvalue ``lambda`` of
+        ``L_s`` that maximises ``|1 - h lambda|``; None when every DT mode converges.
 
     Examples
     --------
@@ -117,6 +135,23 @@ def dt_mode_disproof(gs: GraphSet, h: Fraction) -> Disproof | None:
 
 def rate_disproof(gs: GraphSet, h: Fraction, rho_c: Fraction, kappa: Fraction) -> Disproof | None:
     """Disproof when a mode alone decays slower than ``rho_c`` (CT) or ``kappa`` (DT).
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : Fraction
+        Sampling period.
+    rho_c : Fraction
+        Claimed CT rate; the CT test is skipped when it is 0.
+    kappa : Fraction
+        Claimed DT factor.
+
+    Returns
+    -------
+    Disproof or None
+        The first violation found, graph by graph (CT before DT): ``"ct-rate-too-high"``
+        (an eigenvalue of ``L_s`` with ``Re(lambda) < rho_c``) or ``"dt-factor-too-low"``
+        (an eigenvalue ``mu`` of ``I - h Lrat_s`` with ``|mu|^2 > kappa``); None otherwise.
 
     Examples
     --------
@@ -180,6 +215,13 @@ def h_nec_upper(gs: GraphSet, graph: str | None = None) -> float:
     graph : str, optional
         The graph to use (any graph gives a valid bound; the one that sets ``h_nec`` gives
         the tightest). Default: every graph.
+
+    Returns
+    -------
+    float
+        The smallest ``float_above`` of the enclosures' upper ends over the graphs used;
+        0.0 when some used graph has an eigenvalue that may have ``Re(lambda) <= 0`` (e.g.
+        no spanning tree); ``inf`` when ``graph`` names no graph of the set.
 
     Examples
     --------

@@ -127,9 +127,25 @@ def to_level(value: object, name: str, *, positive: bool = True) -> Fraction:
     Like :func:`to_fraction`, and then requires ``value > 0`` (or ``>= 0`` with
     ``positive=False``) and a float conversion that neither overflows nor underflows to 0.
 
+    Parameters
+    ----------
+    value : float, int, str, Fraction, Decimal or numpy scalar
+        Read as by :func:`to_fraction`.
+    name : str
+        What the value is (``"h"``, ``"rho_c"``, ...), for error messages.
+    positive : bool
+        Require ``value > 0`` (default); with False, ``value >= 0`` is enough.
+
+    Returns
+    -------
+    Fraction
+
     Raises
     ------
     ArgumentError
+        If ``value`` is not a finite number, is out of range (``<= 0``, or ``< 0`` with
+        ``positive=False``), or is too large or too small (nonzero but underflowing to 0)
+        for a float.
 
     Examples
     --------
@@ -158,6 +174,16 @@ def to_level(value: object, name: str, *, positive: bool = True) -> Fraction:
 
 def fraction_str(x: Fraction) -> str:
     """Write a rational as ``"p/q"`` (or ``"p"`` when it is an integer).
+
+    Parameters
+    ----------
+    x : Fraction or int
+        Any value :class:`fractions.Fraction` accepts.
+
+    Returns
+    -------
+    str
+        In lowest terms, the sign on the numerator (``"-1/3"``).
 
     Examples
     --------
@@ -189,6 +215,23 @@ def _short_rational(x: float, digits: int, up: bool) -> Fraction:
 def round_down(x: float, digits: int = 12) -> Fraction:
     """Largest decimal with ``digits`` significant digits that is <= ``x`` (exactly).
 
+    Parameters
+    ----------
+    x : float
+        A finite number; the comparison is with the exact value of the double.
+    digits : int
+        Significant decimal digits kept.
+
+    Returns
+    -------
+    Fraction
+        A decimal ``k / 10^e`` with at most ``digits`` significant digits (0 when ``x == 0``).
+
+    Raises
+    ------
+    ArgumentError
+        If ``x`` is NaN or infinite.
+
     Examples
     --------
     >>> round_down(0.8111702917, digits=4)
@@ -200,6 +243,23 @@ def round_down(x: float, digits: int = 12) -> Fraction:
 def round_up(x: float, digits: int = 12) -> Fraction:
     """Smallest decimal with ``digits`` significant digits that is >= ``x`` (exactly).
 
+    Parameters
+    ----------
+    x : float
+        A finite number; the comparison is with the exact value of the double.
+    digits : int
+        Significant decimal digits kept.
+
+    Returns
+    -------
+    Fraction
+        A decimal ``k / 10^e`` with at most ``digits`` significant digits (0 when ``x == 0``).
+
+    Raises
+    ------
+    ArgumentError
+        If ``x`` is NaN or infinite.
+
     Examples
     --------
     >>> round_up(0.64000000001, digits=4)
@@ -210,6 +270,15 @@ def round_up(x: float, digits: int = 12) -> Fraction:
 
 def float_below(x: Fraction) -> float:
     """The largest float <= ``x`` (exactly).
+
+    Parameters
+    ----------
+    x : Fraction
+
+    Returns
+    -------
+    float
+        ``float(x)`` when that is exact or rounds down, else the next float below it.
 
     Examples
     --------
@@ -223,6 +292,15 @@ def float_below(x: Fraction) -> float:
 def float_above(x: Fraction) -> float:
     """The smallest float >= ``x`` (exactly).
 
+    Parameters
+    ----------
+    x : Fraction
+
+    Returns
+    -------
+    float
+        ``-float_below(-x)``.
+
     Examples
     --------
     >>> float_above(Fraction(1, 3)) >= Fraction(1, 3)
@@ -233,6 +311,17 @@ def float_above(x: Fraction) -> float:
 
 def fmpq_matrix(rows: Sequence[Sequence[Fraction | int]]) -> flint.fmpq_mat:
     """An exact ``fmpq_mat`` from nested sequences of rationals.
+
+    Parameters
+    ----------
+    rows : sequence of sequences of Fraction or int
+        Row by row; every row as long as the first. Entries are converted with
+        :class:`fractions.Fraction` (a float is taken as the exact binary value).
+
+    Returns
+    -------
+    flint.fmpq_mat
+        ``len(rows) x len(rows[0])`` (0 x 0 for no rows).
 
     Examples
     --------
@@ -253,6 +342,15 @@ def fmpq_matrix(rows: Sequence[Sequence[Fraction | int]]) -> flint.fmpq_mat:
 def identity(k: int) -> flint.fmpq_mat:
     """The k x k identity as an ``fmpq_mat``.
 
+    Parameters
+    ----------
+    k : int
+        Size.
+
+    Returns
+    -------
+    flint.fmpq_mat
+
     Examples
     --------
     >>> identity(2).tolist()
@@ -267,6 +365,23 @@ def dyadic_symmetric_matrix(P: np.ndarray, bits: int = 52) -> list[list[Fraction
     Every entry becomes ``k / 2**e`` with one common exponent ``e`` chosen so that the
     largest entry keeps ``bits`` significant bits; the upper triangle is mirrored, so the
     result is symmetric exactly.
+
+    Parameters
+    ----------
+    P : numpy.ndarray
+        Finite square float matrix; its symmetric part ``(P + P^T) / 2`` is rounded.
+    bits : int
+        Significant bits kept for the largest entry (default 52).
+
+    Returns
+    -------
+    list of list of Fraction
+        Exactly symmetric, every entry a multiple of ``2**-e``; all zeros when ``P`` is.
+
+    Raises
+    ------
+    ArgumentError
+        If ``P`` is not a finite square matrix.
 
     Examples
     --------
@@ -303,7 +418,16 @@ class PDCheck:
     method : str
         ``"congruence+gershgorin"`` (a rational congruence made the matrix strictly
         diagonally dominant) or ``"leading-minors"`` (fraction-free LU, every leading
-        principal minor checked) or ``"not-symmetric"``.
+        principal minor checked); ``"not-square"`` or ``"not-symmetric"`` (answer False)
+        and ``"empty"`` (a 0 x 0 matrix, answer True) when no test was needed.
+
+    Examples
+    --------
+    >>> r = is_positive_definite(fmpq_matrix([[2, -1], [-1, 2]]))
+    >>> r.positive_definite, r.method
+    (True, 'congruence+gershgorin')
+    >>> bool(is_positive_definite(fmpq_matrix([[1, 2], [0, 1]])))    # truthy iff > 0
+    False
     """
 
     positive_definite: bool
@@ -426,6 +550,16 @@ def is_positive_definite(X: flint.fmpq_mat) -> PDCheck:
 def charpoly(X: flint.fmpq_mat) -> flint.fmpq_poly:
     """Exact characteristic polynomial ``det(z I - X)`` of a rational matrix.
 
+    Parameters
+    ----------
+    X : flint.fmpq_mat
+        Square rational matrix.
+
+    Returns
+    -------
+    flint.fmpq_poly
+        Monic, of degree ``X.nrows()``.
+
     Examples
     --------
     >>> charpoly(fmpq_matrix([[2, 1], [0, 3]]))
@@ -503,6 +637,18 @@ def is_schur_stable(p: flint.fmpq_poly | Sequence[Fraction]) -> bool:
 def root_enclosures(p: flint.fmpq_poly | Sequence[Fraction]) -> list[flint.acb]:
     """Rigorous complex balls, one per root (with multiplicity), of a rational polynomial.
 
+    Parameters
+    ----------
+    p : flint.fmpq_poly or sequence of rationals
+        Coefficients from the constant term up (``a_0, a_1, ..., a_d``), as in
+        :func:`is_schur_stable`.
+
+    Returns
+    -------
+    list of flint.acb
+        ``d`` balls, a root of multiplicity ``k`` repeated ``k`` times; empty for a
+        constant (or zero) polynomial.
+
     Examples
     --------
     >>> balls = root_enclosures([2, -3, 1])   # (z - 1)(z - 2)
@@ -530,9 +676,22 @@ def root_enclosures(p: flint.fmpq_poly | Sequence[Fraction]) -> list[flint.acb]:
 def arb_lower(x: flint.arb) -> Fraction:
     """Exact lower end ``mid - rad`` of an arb ball.
 
+    Parameters
+    ----------
+    x : flint.arb
+        A finite real ball.
+
+    Returns
+    -------
+    Fraction
+        A dyadic rational; every point of the ball is ``>=`` it.
+
     Examples
     --------
     >>> arb_lower(flint.arb(1)) == 1
+    True
+    >>> r = flint.arb(2).sqrt()
+    >>> arb_lower(r) ** 2 <= 2
     True
     """
     m, e = x.mid().man_exp()
@@ -543,9 +702,22 @@ def arb_lower(x: flint.arb) -> Fraction:
 def arb_upper(x: flint.arb) -> Fraction:
     """Exact upper end ``mid + rad`` of an arb ball.
 
+    Parameters
+    ----------
+    x : flint.arb
+        A finite real ball.
+
+    Returns
+    -------
+    Fraction
+        A dyadic rational; every point of the ball is ``<=`` it.
+
     Examples
     --------
     >>> arb_upper(flint.arb(1)) == 1
+    True
+    >>> r = flint.arb(2).sqrt()
+    >>> arb_upper(r) ** 2 >= 2
     True
     """
     return -arb_lower(-x)
@@ -554,6 +726,11 @@ def arb_upper(x: flint.arb) -> Fraction:
 def h_nec_enclosure(L: flint.fmpq_mat) -> tuple[Fraction, Fraction] | None:
     """Rigorous enclosure of ``min_i 2 Re(lambda_i) / |lambda_i|^2`` over the eigenvalues of
     a rational matrix (the reduced Laplacian of one graph).
+
+    Parameters
+    ----------
+    L : flint.fmpq_mat
+        Square rational matrix, e.g. ``Lrat_s`` of :func:`lmicons.subspace.rational_reduced`.
 
     Returns
     -------
@@ -579,6 +756,17 @@ def h_nec_enclosure(L: flint.fmpq_mat) -> tuple[Fraction, Fraction] | None:
 def h_nec_of_roots(roots: Sequence[flint.acb]) -> tuple[Fraction, Fraction] | None:
     """Rigorous enclosure of ``min 2 Re(z) / |z|^2`` over enclosed roots (see
     :func:`h_nec_enclosure`); None if some root may have ``Re(z) <= 0``.
+
+    Parameters
+    ----------
+    roots : sequence of flint.acb
+        Balls that each contain a root, e.g. from :func:`root_enclosures`.
+
+    Returns
+    -------
+    (Fraction, Fraction) or None
+        ``(lo, hi)`` containing the exact minimum; None when some ball is not strictly in
+        the right half-plane, or when ``roots`` is empty.
 
     Examples
     --------

@@ -100,6 +100,15 @@ class SpanningTreeReport:
         When there is no spanning tree: two or more groups of agents that hear nobody
         outside their group; their disagreement never decays (a zero eigenvalue of ``L``
         besides the one of ``1``).
+
+    Examples
+    --------
+    >>> r = GraphSet.example("path-3").spanning_trees()[0]
+    >>> r.has_spanning_tree, r.roots
+    (True, ('1', '2', '3'))
+    >>> r = GraphSet.from_adjacency([[[0, 0, 0], [1, 0, 0], [0, 0, 0]]]).spanning_trees()[0]
+    >>> r.has_spanning_tree, r.closed_groups
+    (False, (('1',), ('3',)))
     """
 
     graph: str
@@ -745,6 +754,16 @@ def example_names() -> list[str]:
 
 def example_path(name: str) -> Path:
     """Path of a built-in example by name (file stem), e.g. ``"paper-example-1"``.
+
+    Parameters
+    ----------
+    name : str
+        File stem of the example, one of :func:`example_names`.
+
+    Returns
+    -------
+    pathlib.Path
+        The example's JSON file inside the installed package.
 
     Raises
     ------

@@ -46,6 +46,20 @@ def ct_block(Lb: Any, P: Any, rho: Any) -> Any:
 
     Works for numpy arrays and cvxpy expressions alike.
 
+    Parameters
+    ----------
+    Lb : numpy.ndarray or cvxpy expression
+        Reduced generator ``Lbar`` of one graph.
+    P : numpy.ndarray or cvxpy expression
+        Lyapunov matrix (same size as ``Lb``).
+    rho : float or cvxpy parameter
+        CT rate.
+
+    Returns
+    -------
+    numpy.ndarray or cvxpy expression
+        The block, of the type of the inputs; it is not symmetrized.
+
     Examples
     --------
     >>> ct_block(np.array([[2.0]]), np.array([[1.0]]), 0.5).tolist()
@@ -59,6 +73,22 @@ def dt_block(Lb: Any, P: Any, h: Any, c: Any) -> Any:
 
     Equals ``(kappa P - A^T P A) / h`` with ``A = I - h Lbar`` and ``c = (kappa - 1) / h``
     (``> 0``: ``V(k+1) <= kappa V(k)``).
+
+    Parameters
+    ----------
+    Lb : numpy.ndarray or cvxpy expression
+        Reduced generator ``Lbar`` of one graph.
+    P : numpy.ndarray or cvxpy expression
+        Lyapunov matrix (same size as ``Lb``).
+    h : float or cvxpy parameter
+        Sampling period.
+    c : float or cvxpy parameter
+        ``(kappa - 1) / h``.
+
+    Returns
+    -------
+    numpy.ndarray or cvxpy expression
+        The block, of the type of the inputs; it is not symmetrized.
 
     Examples
     --------
@@ -95,6 +125,27 @@ def block_margins(lbars: Sequence[np.ndarray], names: Sequence[str], P: np.ndarr
     Keys ``"P"``, ``"CT <graph>"`` (``Lbar^T P + P Lbar - 2 rho P``) and ``"DT <graph>"``
     (``kappa P - A^T P A``); ``P`` is normalized to ``trace P = n - 1`` first. Floating
     point: for reporting and screening only.
+
+    Parameters
+    ----------
+    lbars : sequence of numpy.ndarray
+        Reduced generators ``Lbar_s`` (orthonormal basis).
+    names : sequence of str
+        Graph names, one per generator (used in the keys).
+    P : numpy.ndarray
+        Candidate in the orthonormal basis; its symmetric part is used.
+    h : float
+        Sampling period, ``h != 0``.
+    rho : float
+        CT rate (default 0).
+    kappa : float
+        DT factor (default 1).
+
+    Returns
+    -------
+    dict of str to float
+        ``"P"``, then ``"CT <graph>"`` for every graph, then ``"DT <graph>"`` for every
+        graph; positive values mean the block is (numerically) positive definite.
 
     Examples
     --------
@@ -142,6 +193,18 @@ def solver_settings(k: int | None = None) -> list[dict[str, Any]]:
     (better for small, ill-conditioned problems). If the first answer is not ``optimal``,
     the other regularisation is tried once.
 
+    Parameters
+    ----------
+    k : int, optional
+        Size of the LMI blocks; None is treated like a large problem (``k >= 20``).
+
+    Returns
+    -------
+    list of dict
+        Two keyword sets for ``cvxpy.Problem.solve(solver=cp.CLARABEL, **settings)``, each
+        with ``"direct_solve_method"`` (``"faer"`` or ``"qdldl"``) and
+        ``"static_regularization_constant"``; the preferred one first.
+
     Examples
     --------
     >>> [s["static_regularization_constant"] for s in solver_settings(29)]
@@ -159,6 +222,21 @@ def solve_sdp(problem: cp.Problem, k: int | None = None, max_calls: int = 2
     Solver errors are caught and returned as ``"solver_error"``: a failed solve is an answer
     ("no information"), not an exception. A non-optimal answer is retried once with the
     alternative settings of :func:`solver_settings` (when ``max_calls >= 2``).
+
+    Parameters
+    ----------
+    problem : cvxpy.Problem
+        Solved in place: its variables hold the solution afterwards.
+    k : int, optional
+        Size of the LMI blocks, to choose the settings (see :func:`solver_settings`).
+    max_calls : int
+        Solver calls allowed (at least 1 is made, at most 2).
+
+    Returns
+    -------
+    (str, int)
+        cvxpy's status string (``"optimal"``, ``"infeasible"``, ..., or
+        ``"solver_error"``) and the number of solver calls made.
 
     Examples
     --------
@@ -199,6 +277,14 @@ class SolveOutcome:
     seconds : float
     calls : int
         Solver calls made (a non-optimal first answer is retried once).
+
+    Examples
+    --------
+    >>> out = SolveOutcome("optimal", 0.5, np.eye(2), seconds=0.01)
+    >>> out.accurate, out.calls
+    (True, 1)
+    >>> SolveOutcome("optimal_inaccurate", 0.5, np.eye(2), seconds=0.01, calls=2).accurate
+    False
     """
 
     status: str

@@ -89,6 +89,14 @@ class Candidate:
     exact : tuple or None
         The same ``P`` in the rational basis when it is known exactly (``P = I`` is
         ``I - J/n``); otherwise it is rounded to 52 bits for the exact check.
+
+    Examples
+    --------
+    >>> c = cheap_candidates(GraphSet.example("path-3"))[0]
+    >>> c.label, c.P.tolist()
+    ('P = I', [[1.0, 0.0], [0.0, 1.0]])
+    >>> c.rational()                       # exact, in the basis y_i = x_i - x_n
+    [[Fraction(2, 3), Fraction(-1, 3)], [Fraction(-1, 3), Fraction(2, 3)]]
     """
 
     label: str
@@ -193,6 +201,19 @@ def own_h(P: np.ndarray, lbars: list[np.ndarray]) -> float:
     ``F_s = Lbar_s^T P + P Lbar_s``, ``G_s = Lbar_s^T P Lbar_s``; ``P`` certifies every
     ``h < own_h``. Returns ``-inf`` (or a value <= 0) when ``P`` certifies nothing.
 
+    Parameters
+    ----------
+    P : numpy.ndarray
+        Symmetric candidate in the orthonormal basis.
+    lbars : list of numpy.ndarray
+        Reduced generators ``Lbar_s`` (orthonormal basis).
+
+    Returns
+    -------
+    float
+        The floating-point level; ``-inf`` when ``P`` is not numerically positive definite
+        (Cholesky fails) or some ``G_s`` is not.
+
     Examples
     --------
     >>> lbars = list(orthonormal_reduced(GraphSet.example("path-3")))
@@ -208,6 +229,21 @@ def own_rates(P: np.ndarray, lbars: list[np.ndarray], h: float) -> tuple[float, 
     """The rates ``(rho_c, kappa)`` a given ``P`` certifies at ``h`` (as suprema/infima).
 
     ``rho_P = min_s lambda_min(F_s, 2P)`` and ``kappa_P = max_s lambda_max(A_s^T P A_s, P)``.
+
+    Parameters
+    ----------
+    P : numpy.ndarray
+        Symmetric candidate in the orthonormal basis.
+    lbars : list of numpy.ndarray
+        Reduced generators ``Lbar_s`` (orthonormal basis).
+    h : float
+        Sampling period.
+
+    Returns
+    -------
+    (float, float)
+        ``(rho_P, kappa_P)`` in floating point; ``(-inf, inf)`` when ``P`` is not
+        numerically positive definite.
 
     Examples
     --------
@@ -425,6 +461,9 @@ class _Engine:
         if not cond < _MAX_COND:
             return f"rejected: cond(P) = {cond:.1e} is too large for a 52-bit certificate"
         self.pool.append(_Pooled(theta, cand))
+        if self.hi_basis == "solver" and theta >= self.hi:
+            # a candidate beyond the solver's "no CQLF" claim refutes the claim
+            self.hi, self.hi_basis = self.fam.limit, self.fam.limit_basis
         return ""
 
     def add(self, cand: Candidate, kind: str = "candidate", seconds: float = 0.0) -> float:
@@ -654,6 +693,8 @@ def max_certified_h(
                           b.paper_theorem, eng.solves, None, tuple(steps),
                           f"no certificate: {why}", rtol, seconds, graph_set=gs.name)
     h_lo = float_below(cert.h)
+    if basis == "solver" and h_lo >= hi:  # the exact certificate refutes the solver's claim
+        hi, basis = b.h_nec, "h_nec"
     if basis == "h_nec":
         hi = h_nec_upper(gs, b.h_nec_graph)
     gap = (hi - h_lo) / hi if hi > 0 else 0.0

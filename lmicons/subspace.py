@@ -38,6 +38,16 @@ def helmert_basis(n: int) -> np.ndarray:
 
     Row ``k`` (1-based) is ``(1, ..., 1, -k, 0, ..., 0) / sqrt(k (k + 1))`` with ``k`` ones.
 
+    Parameters
+    ----------
+    n : int
+        Number of agents.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n - 1, n)``, ``Q Q^T = I`` and ``Q 1 = 0``.
+
     Examples
     --------
     >>> Q = helmert_basis(4)
@@ -56,6 +66,16 @@ def orthonormal_reduced(gs: GraphSet) -> tuple[np.ndarray, ...]:
     """Reduced generators ``Lbar_s = Q L_s Q^T`` in the orthonormal basis.
 
     Their eigenvalues are those of ``L_s`` without one zero eigenvalue.
+
+    Parameters
+    ----------
+    gs : GraphSet
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        One read-only ``(n - 1) x (n - 1)`` float matrix per graph, in ``gs.graph_names``
+        order; computed once and cached on ``gs``.
 
     Examples
     --------
@@ -76,6 +96,17 @@ def rational_reduced(gs: GraphSet) -> tuple[flint.fmpq_mat, ...]:
     """Exact reduced generators ``Lrat_s = E L_s R`` (coordinates ``y_i = x_i - x_n``).
 
     ``(Lrat)_ij = L_ij - L_nj`` for ``i, j < n``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+        Its exact weights are used.
+
+    Returns
+    -------
+    tuple of flint.fmpq_mat
+        One exact ``(n - 1) x (n - 1)`` matrix per graph, in ``gs.graph_names`` order;
+        computed once and cached on ``gs``.
 
     Examples
     --------
@@ -100,6 +131,16 @@ def _M(n: int) -> np.ndarray:
 def orth_to_rational(P: np.ndarray) -> np.ndarray:
     """Express a form ``y_orth^T P y_orth`` in the rational basis: ``M^T P M``.
 
+    Parameters
+    ----------
+    P : numpy.ndarray
+        ``(n - 1) x (n - 1)`` symmetric matrix in the orthonormal basis.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``M^T P M`` (floating point), symmetrized.
+
     Examples
     --------
     >>> np.round(orth_to_rational(np.eye(2)) * 3, 12).tolist()   # I - J/3, times 3
@@ -113,6 +154,16 @@ def orth_to_rational(P: np.ndarray) -> np.ndarray:
 
 def rational_to_orth(P_rat: np.ndarray) -> np.ndarray:
     """Inverse of :func:`orth_to_rational`: ``M^{-T} P_rat M^{-1}``.
+
+    Parameters
+    ----------
+    P_rat : numpy.ndarray
+        ``(n - 1) x (n - 1)`` symmetric matrix in the rational basis.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``M^{-T} P_rat M^{-1}`` (floating point), symmetrized.
 
     Examples
     --------
@@ -128,6 +179,16 @@ def rational_to_orth(P_rat: np.ndarray) -> np.ndarray:
 
 def identity_rational(n: int) -> list[list[Fraction]]:
     """``P = I`` in the orthonormal basis, written exactly in the rational basis: ``I - J/n``.
+
+    Parameters
+    ----------
+    n : int
+        Number of agents.
+
+    Returns
+    -------
+    list of list of Fraction
+        The ``(n - 1) x (n - 1)`` matrix ``I - J/n`` (``J`` all ones).
 
     Examples
     --------

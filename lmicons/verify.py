@@ -44,6 +44,14 @@ class LMICheck:
     positive_definite : bool
     method : str
         How it was decided (see :class:`lmicons.exact.PDCheck`).
+
+    Examples
+    --------
+    >>> from lmicons.subspace import identity_rational
+    >>> r = verify_lmis(GraphSet.example("path-3"), Fraction(3, 5), Fraction(0), Fraction(1),
+    ...                 identity_rational(3))
+    >>> [(c.name, c.positive_definite) for c in r.checks]
+    [('P > 0', True), ('CT P3', True), ('DT P3', True)]
     """
 
     name: str
@@ -66,6 +74,16 @@ class CheckResult:
         Which inequality failed, or what was proved.
     checks : tuple of LMICheck
     seconds : float
+
+    Examples
+    --------
+    >>> from lmicons.subspace import identity_rational
+    >>> r = verify_lmis(GraphSet.example("path-3"), Fraction(3, 5), Fraction(0), Fraction(1),
+    ...                 identity_rational(3))
+    >>> bool(r), len(r.checks)
+    (True, 3)
+    >>> print(r.reason)
+    all 3 matrix inequalities proved positive definite over the rationals
     """
 
     valid: bool
