@@ -150,6 +150,18 @@ class Certificate:
         return verify_lmis(self.graph_set, self.h, self.rho_c, self.kappa, self.P)
 
     def lmis(self) -> list[str]:
+        """The matrix inequalities the certificate proves, in words (one per line).
+
+        Returns
+        -------
+        list of str
+
+        Examples
+        --------
+        >>> import lmicons
+        >>> lmicons.certify(GraphSet.example("path-3"), "0.6").certificate.lmis()[0]
+        'P > 0'
+        """
         names = ["P > 0"]
         for g in self.graph_set.graph_names:
             names.append(f"CT {g}: Lrat^T P + P Lrat - 2 rho_c P > 0")

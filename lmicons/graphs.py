@@ -524,6 +524,20 @@ class GraphSet:
     def example(cls, name: str) -> GraphSet:
         """A built-in example graph set, by file stem (see :func:`example_names`).
 
+        Parameters
+        ----------
+        name : str
+            File stem of the example, e.g. ``"paper-example-1"``.
+
+        Returns
+        -------
+        GraphSet
+
+        Raises
+        ------
+        GraphSetError
+            If there is no such example.
+
         Examples
         --------
         >>> GraphSet.example("path-3").graph_names

@@ -104,6 +104,18 @@ class Candidate:
     exact: tuple[tuple[Fraction, ...], ...] | None = None
 
     def rational(self) -> list[list[Fraction]]:
+        """``P`` in the rational basis ``y_i = x_i - x_n``, exactly symmetric.
+
+        Returns
+        -------
+        list of list of Fraction
+            The exact form when known, else ``M^T P M`` rounded to 52 significant bits.
+
+        Examples
+        --------
+        >>> [float(v) for v in Candidate("P = I", np.eye(2)).rational()[0]]  # rounded I - J/3
+        [0.6666666666666666, -0.3333333333333333]
+        """
         if self.exact is not None:
             return [list(r) for r in self.exact]
         return dyadic_symmetric_matrix(orth_to_rational(self.P), bits=52)
