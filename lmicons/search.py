@@ -113,8 +113,8 @@ class Candidate:
 
         Examples
         --------
-        >>> [float(v) for v in Candidate("P = I", np.eye(2)).rational()[0]]  # rounded I - J/3
-        [0.6666666666666666, -0.3333333333333333]
+        >>> [round(float(v), 12) for v in Candidate("P = I", np.eye(2)).rational()[0]]
+        [0.666666666667, -0.333333333333]
         """
         if self.exact is not None:
             return [list(r) for r in self.exact]
