@@ -84,7 +84,8 @@ def naive_problem(lbars: list[np.ndarray], h: float) -> tuple[cp.Problem, cp.Var
     return cp.Problem(cp.Maximize(t), cons), t
 
 
-def naive_max_h(gs: lmicons.GraphSet, rtol: float, time_limit: float | None) -> dict:
+def naive_max_h(gs: lmicons.GraphSet, rtol: float, time_limit: float | None,
+                total_limit: float | None = None) -> dict:
     lbars = list(orthonormal_reduced(gs))
     lo, hi = 0.0, analytic_bounds(gs).h_nec
     solves, statuses = 0, {}
@@ -106,7 +107,7 @@ def naive_max_h(gs: lmicons.GraphSet, rtol: float, time_limit: float | None) -> 
             lo = h
         else:
             hi = h
-        if time_limit is not None and time.perf_counter() - t0 > 20 * time_limit:
+        if total_limit is not None and time.perf_counter() - t0 > total_limit:
             return {"h_lo": lo, "solves": solves, "seconds": time.perf_counter() - t0,
                     "statuses": statuses, "complete": False}
     return {"h_lo": lo, "solves": solves, "seconds": time.perf_counter() - t0,
@@ -139,8 +140,11 @@ def main() -> None:
     ap.add_argument("--only", action="append", default=[],
                     help="family:n:m (repeatable), e.g. permuted:20:3")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--baseline-limit", type=float, default=300.0,
-                    help="seconds per baseline solve before it is cut off (300)")
+    ap.add_argument("--baseline-limit", type=float, default=120.0,
+                    help="seconds per baseline solve before Clarabel stops it (120)")
+    ap.add_argument("--baseline-total", type=float, default=900.0,
+                    help="seconds per baseline bisection before it is cut off (900); a cut "
+                         "run's time is a lower bound")
     ap.add_argument("--no-baseline-above", type=int, default=60,
                     help="for n above this, time one baseline solve instead of bisecting")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "max_h.json"))
@@ -163,7 +167,7 @@ def main() -> None:
                "gap": r.gap, "solves": r.sdp_solves, "seconds": ours,
                "certificate": r.certificate.method}
         if n <= args.no_baseline_above:
-            base = naive_max_h(gs, RTOL, args.baseline_limit)
+            base = naive_max_h(gs, RTOL, args.baseline_limit, args.baseline_total)
             row.update(base_h_lo=base["h_lo"], base_solves=base["solves"],
                        base_seconds=base["seconds"], base_statuses=base["statuses"],
                        base_complete=base["complete"],
@@ -191,8 +195,9 @@ def table(rows: list[dict]) -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "base_solves" in r:
-            bs, bt = str(r["base_solves"]), f"{r['base_seconds']:.1f}"
-            ratio = f"{r['time_ratio']:.1f}x"
+            cut = "" if r["base_complete"] else ">= "
+            bs, bt = cut + str(r["base_solves"]), cut + f"{r['base_seconds']:.1f}"
+            ratio = cut + f"{r['time_ratio']:.1f}x"
             diff = f"{r['h_rel_diff']:+.1e}"
         else:
             bs = "1 (timed)"

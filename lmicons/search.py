@@ -302,7 +302,17 @@ class _Family:
 
     def exact_levels(self, theta: float, P: np.ndarray, slack: float
                      ) -> tuple[Fraction, Fraction, Fraction]:  # pragma: no cover - abstract
+        """The rational ``(h, rho_c, kappa)`` to prove for a candidate at level theta,
+        backed off by a fraction ``slack`` in the safe direction."""
         raise NotImplementedError
+
+    def level_of(self, h: Fraction, rho: Fraction, kappa: Fraction) -> float:
+        """The level a rational claim stands for (for the trace)."""
+        return float(h)
+
+    def show(self, theta: float) -> float:
+        """How a level is displayed in the trace (the DT factor shows kappa, not theta)."""
+        return theta
 
 
 class _HFamily(_Family):
@@ -352,6 +362,9 @@ class _RhoFamily(_RateFamily):
     def exact_levels(self, theta, P, slack):
         return self.h_exact, max(Fraction(0), round_down(theta * (1 - slack))), Fraction(1)
 
+    def level_of(self, h, rho, kappa):
+        return float(rho)
+
 
 class _KappaFamily(_RateFamily):
     """Best (smallest) DT factor at fixed h, searched as the DT decay exponent
@@ -373,6 +386,12 @@ class _KappaFamily(_RateFamily):
 
     def exact_levels(self, theta, P, slack):
         return self.h_exact, Fraction(0), _kappa_up(math.exp(-2 * theta), slack)
+
+    def level_of(self, h, rho, kappa):
+        return _dt_exponent(float(kappa))
+
+    def show(self, theta):
+        return math.exp(-2 * theta) if math.isfinite(theta) else float("nan")
 
 
 _MAX_EXPONENT = 50.0  # kappa = exp(-100): "zero" for a DT factor
@@ -417,6 +436,9 @@ class _AlphaFamily(_RateFamily):
         return (self.h_exact, max(Fraction(0), round_down(rho * (1 - slack))),
                 _kappa_up(kap, slack))
 
+    def level_of(self, h, rho, kappa):
+        return min(float(rho), _dt_exponent(float(kappa)))
+
 
 # ---------------------------------------------------------------------------- the engine
 @dataclass
@@ -452,18 +474,14 @@ class _Engine:
     def log(self, kind: str, level: float, status: str, margin: float | None,
             own: float | None, seconds: float, note: str = "") -> None:
         b = self.best
-        step = SearchStep(len(self.steps) + 1, kind, self._show(level), status,
-                          margin, None if own is None else self._show(own),
-                          self._show(b.theta) if b else float("nan"), self._show(self.hi),
+        show = self.fam.show
+        step = SearchStep(len(self.steps) + 1, kind, show(level), status,
+                          margin, None if own is None else show(own),
+                          show(b.theta) if b else float("nan"), show(self.hi),
                           seconds, (f"[{self.fam.name}] " + note).strip())
         self.steps.append(step)
         if self.progress is not None:
             self.progress(step)
-
-    def _show(self, theta: float) -> float:
-        if isinstance(self.fam, _KappaFamily):  # display the DT factor, not its exponent
-            return math.exp(-2 * theta) if math.isfinite(theta) else float("nan")
-        return theta
 
     def _admit(self, theta: float, cand: Candidate) -> str:
         """Put a candidate in the pool if it certifies something and can survive rounding."""
@@ -598,13 +616,11 @@ class _Engine:
                     h, rho, kap = self.fam.exact_levels(pooled.theta, pooled.cand.P, slack)
                 except (ArgumentError, ValueError, OverflowError):
                     break
-                if h <= 0 or not (0 < kap <= 1) or (self.fam.name == "kappa" and kap == 1):
+                if h <= 0 or not (0 < kap <= 1):
                     break
                 res = verify_lmis(gs, h, rho, kap, P_rat)
                 last = res
-                level = {"h": float(h), "rho_c": float(rho), "kappa": _dt_exponent(float(kap)),
-                         "alpha": pooled.theta}[self.fam.name]
-                self.log("exact-check", level,
+                self.log("exact-check", self.fam.level_of(h, rho, kap),
                          "valid" if res.valid else "invalid", None, None, res.seconds,
                          res.reason if not res.valid else pooled.cand.label)
                 if res.valid:
