@@ -11,7 +11,10 @@ Families (seeded, reproducible):
 The naive baseline is what one writes first: at each trial h a fresh cvxpy problem
 (maximise t s.t. P >= t I, P - A_s^T P A_s >= t I, trace P = n - 1, A_s = I - h Lbar_s), solved
 with Clarabel's default settings, and midpoint bisection on [0, h_nec] until
-(hi - lo) <= rtol hi. A solve that is not "optimal" with t > 0 counts as infeasible.
+hi - lo <= rtol h_nec (about 20 solves). A solve counts as feasible when it returns t > 0 with
+status "optimal" or "optimal_inaccurate" (what a quick script accepts; lmicons itself never
+trusts an inaccurate answer). Its h is not checked exactly: "h_lo rel. diff" shows how far it
+lands from lmicons' certified h_lo.
 
 Usage::
 
@@ -90,7 +93,8 @@ def naive_max_h(gs: lmicons.GraphSet, rtol: float, time_limit: float | None,
     lo, hi = 0.0, analytic_bounds(gs).h_nec
     solves, statuses = 0, {}
     t0 = time.perf_counter()
-    while hi - lo > rtol * hi:
+    tol = rtol * hi
+    while hi - lo > tol:
         h = 0.5 * (lo + hi)
         prob, t = naive_problem(lbars, h)
         opts = {} if time_limit is None else {"time_limit": time_limit}
@@ -103,7 +107,7 @@ def naive_max_h(gs: lmicons.GraphSet, rtol: float, time_limit: float | None,
             status = "solver_error"
         solves += 1
         statuses[status] = statuses.get(status, 0) + 1
-        if status == cp.OPTIMAL and t.value is not None and t.value > 0:
+        if status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and t.value is not None and t.value > 0:
             lo = h
         else:
             hi = h
@@ -164,6 +168,7 @@ def main() -> None:
         assert r.certificate is not None and r.certificate.check().valid
         row = {"family": family, "n": n, "m": m, "seed": args.seed,
                "h_nec": r.h_nec, "h_lo": r.h_lo, "h_hi": r.h_hi, "h_hi_basis": r.h_hi_basis,
+               "h_hi_proved": r.h_hi_proved, "h_hi_proved_basis": r.h_hi_proved_basis,
                "gap": r.gap, "solves": r.sdp_solves, "seconds": ours,
                "certificate": r.certificate.method}
         if n <= args.no_baseline_above:
@@ -190,9 +195,9 @@ def main() -> None:
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| family | n | m | h_lo / h_nec | gap | lmicons solves | lmicons s | "
-             "baseline solves | baseline s | time ratio | h_lo rel. diff |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| family | n | m | h_lo / h_nec | gap | proved gap | lmicons solves | lmicons s | "
+             "baseline solves | baseline s | time ratio | baseline h error |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "base_solves" in r:
             cut = "" if r["base_complete"] else ">= "
@@ -204,9 +209,10 @@ def table(rows: list[dict]) -> str:
             bt = f">= {r['base_one_solve_seconds']:.1f} per solve ({r['base_one_solve_status']})"
             ratio = f">= {r['time_ratio_lower_bound']:.0f}x per solve"
             diff = "n/a"
+        proved = (r["h_hi_proved"] - r["h_lo"]) / r["h_hi_proved"]
         lines.append(f"| {r['family']} | {r['n']} | {r['m']} | {r['h_lo'] / r['h_nec']:.6f} | "
-                     f"{r['gap']:.1e} | {r['solves']} | {r['seconds']:.2f} | {bs} | {bt} | "
-                     f"{ratio} | {diff} |")
+                     f"{r['gap']:.1e} | {proved:.1e} | {r['solves']} | {r['seconds']:.2f} | "
+                     f"{bs} | {bt} | {ratio} | {diff} |")
     return "\n".join(lines)
 
 

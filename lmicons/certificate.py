@@ -564,9 +564,17 @@ class MaxHResult:
         Largest certified sampling period (exact value in ``certificate.h``); 0.0 if none.
         The certificate also proves every ``h`` in ``(0, h_lo]``.
     h_hi : float
-        Upper end of the bracket: at ``h_hi`` either consensus provably fails
-        (``h_hi_basis == "h_nec"``) or the solver found no CQLF (``"solver"``).
+        Upper end of the bracket: at and above ``h_hi`` consensus provably fails
+        (``h_hi_basis == "h_nec"``), or no CQLF exists, proved by an exact dual certificate
+        (``"no-cqlf"``), or the solver found no CQLF (``"solver"``, a claim).
     h_hi_basis : str
+    h_hi_proved : float
+        The smallest proved upper end (``"h_nec"`` or ``"no-cqlf"``); equals ``h_hi`` unless
+        the solver's claim is tighter than what could be proved (the solver's accuracy near
+        the boundary limits the dual proofs to about 1e-5 relative).
+    h_hi_proved_basis : str
+    no_cqlf_check : CheckResult or None
+        The exact check of the dual certificate behind ``"no-cqlf"``.
     h_nec : float
     paper_bound : float or None
     paper_theorem : str or None
@@ -603,6 +611,9 @@ class MaxHResult:
     seconds: float
     graph_set: str = ""
     disproof: Disproof | None = None
+    h_hi_proved: float = math.inf
+    h_hi_proved_basis: str = "none"
+    no_cqlf_check: CheckResult | None = None
 
     @property
     def gap(self) -> float:
@@ -614,6 +625,9 @@ class MaxHResult:
             "verdict": self.verdict.name, "graph_set": self.graph_set, "h_lo": self.h_lo,
             "h_lo_exact": None if self.certificate is None else fraction_str(self.certificate.h),
             "h_hi": self.h_hi, "h_hi_basis": self.h_hi_basis, "gap": self.gap,
+            "h_hi_proved": _json_float(self.h_hi_proved),
+            "h_hi_proved_basis": self.h_hi_proved_basis,
+            "no_cqlf_check": None if self.no_cqlf_check is None else self.no_cqlf_check.to_dict(),
             "h_nec": self.h_nec, "paper_bound": self.paper_bound,
             "paper_theorem": self.paper_theorem, "sdp_solves": self.sdp_solves,
             "rtol": self.rtol, "seconds": self.seconds, "reason": self.reason,
@@ -623,13 +637,17 @@ class MaxHResult:
         }
 
     def __str__(self) -> str:
-        basis = {"h_nec": "consensus fails (h_nec)", "solver": "no CQLF (solver)",
-                 "none": "no h > 0 works"}.get(self.h_hi_basis, self.h_hi_basis)
+        names = {"h_nec": "consensus fails (h_nec), proved", "solver": "no CQLF (solver claim)",
+                 "no-cqlf": "no CQLF, proved (dual certificate)", "none": "no h > 0 works"}
+        basis = names.get(self.h_hi_basis, self.h_hi_basis)
         lines = [f"{self.verdict.name}: largest certified h for {self.graph_set}", ""]
         lines.append(f"  h_lo (certified, exact)   {self.h_lo:.10g}"
                      + ("" if self.certificate is None else
                         f"   = {fraction_str(self.certificate.h)}"))
         lines.append(f"  h_hi                      {self.h_hi:.10g}   [{basis}]")
+        if self.h_hi_basis == "solver" and math.isfinite(self.h_hi_proved):
+            lines.append(f"  h_hi, proved              {self.h_hi_proved:.10g}   "
+                         f"[{names.get(self.h_hi_proved_basis, self.h_hi_proved_basis)}]")
         lines.append(f"  relative gap              {self.gap:.2e}")
         lines.append(f"  h_nec (necessary)         {self.h_nec:.10g}")
         if self.paper_bound is not None:

@@ -184,7 +184,7 @@ def _faer_available() -> bool:
     return _FAER
 
 
-def solver_settings(k: int | None = None) -> list[dict[str, Any]]:
+def solver_settings(k: int | None = None, coarse: bool = False) -> list[dict[str, Any]]:
     """The Clarabel settings lmicons tries, in order, for an LMI of size ``k``.
 
     The faer backend (when the installed Clarabel has it) with a static regularisation of
@@ -197,6 +197,9 @@ def solver_settings(k: int | None = None) -> list[dict[str, Any]]:
     ----------
     k : int, optional
         Size of the LMI blocks; None is treated like a large problem (``k >= 20``).
+    coarse : bool
+        Loosen the stopping tolerances to ``1e-5`` (for early search steps, whose answers
+        are only proposals; about 25% fewer interior-point iterations).
 
     Returns
     -------
@@ -212,11 +215,16 @@ def solver_settings(k: int | None = None) -> list[dict[str, Any]]:
     """
     backend = "faer" if _faer_available() else "qdldl"
     regs = [1e-6, 1e-8] if k is None or k >= 20 else [1e-8, 1e-6]
-    return [{"direct_solve_method": backend, "static_regularization_constant": r} for r in regs]
+    out: list[dict[str, Any]] = [{"direct_solve_method": backend,
+                                  "static_regularization_constant": r} for r in regs]
+    if coarse:  # early search steps: a proposal is all that is needed (about 25% fewer iterations)
+        for o in out:
+            o.update(tol_gap_abs=1e-5, tol_gap_rel=1e-5, tol_feas=1e-5, tol_ktratio=1e-5)
+    return out
 
 
-def solve_sdp(problem: cp.Problem, k: int | None = None, max_calls: int = 2
-              ) -> tuple[str, int]:
+def solve_sdp(problem: cp.Problem, k: int | None = None, max_calls: int = 2,
+              coarse: bool = False) -> tuple[str, int]:
     """Solve a cvxpy problem with Clarabel; return ``(status, solver calls)``.
 
     Solver errors are caught and returned as ``"solver_error"``: a failed solve is an answer
@@ -231,6 +239,8 @@ def solve_sdp(problem: cp.Problem, k: int | None = None, max_calls: int = 2
         Size of the LMI blocks, to choose the settings (see :func:`solver_settings`).
     max_calls : int
         Solver calls allowed (at least 1 is made, at most 2).
+    coarse : bool
+        Use the loose tolerances of :func:`solver_settings`.
 
     Returns
     -------
@@ -245,7 +255,7 @@ def solve_sdp(problem: cp.Problem, k: int | None = None, max_calls: int = 2
     ('optimal', 1)
     """
     status, calls = "solver_error", 0
-    for opts in solver_settings(k)[:max(1, max_calls)]:
+    for opts in solver_settings(k, coarse)[:max(1, max_calls)]:
         calls += 1
         try:
             with warnings.catch_warnings():
@@ -277,6 +287,10 @@ class SolveOutcome:
     seconds : float
     calls : int
         Solver calls made (a non-optimal first answer is retried once).
+    dt_duals : tuple of numpy.ndarray or None
+        The dual matrices ``Z_s`` of the DT blocks (orthonormal basis), when the solver
+        returned them: the raw material of an infeasibility certificate (see
+        :func:`lmicons.verify.verify_no_cqlf`).
 
     Examples
     --------
@@ -292,6 +306,7 @@ class SolveOutcome:
     P: np.ndarray | None = field(repr=False)
     seconds: float
     calls: int = 1
+    dt_duals: tuple[np.ndarray, ...] | None = field(default=None, repr=False)
 
     @property
     def accurate(self) -> bool:
@@ -351,8 +366,9 @@ class CQLFProblem:
         cons = [cp.trace(self._P) == k, self._P >> self._t * self._NP]
         for L, N in zip(self.lbars, self._Nct, strict=False):
             cons.append(_sym(ct_block(L, self._P, self._rho)) >> self._t * N)
-        for L, N in zip(self.lbars, self._Ndt, strict=False):
-            cons.append(_sym(dt_block(L, self._P, self._h, self._c)) >> self._t * N)
+        self._dt_constraints = [_sym(dt_block(L, self._P, self._h, self._c)) >> self._t * N
+                                for L, N in zip(self.lbars, self._Ndt, strict=False)]
+        cons += self._dt_constraints
         self.problem = cp.Problem(cp.Maximize(self._t), cons)
         self.solves = 0
 
@@ -382,7 +398,8 @@ class CQLFProblem:
 
     def solve(self, *, h: float | None = None, rho: float = 0.0, kappa: float = 1.0,
               center: np.ndarray | None = None,
-              d_level: dict[str, float] | None = None, max_calls: int = 2) -> SolveOutcome:
+              d_level: dict[str, float] | None = None, max_calls: int = 2,
+              coarse: bool = False, p_margin: bool = True) -> SolveOutcome:
         """Solve the margin problem at the given levels.
 
         Parameters
@@ -399,6 +416,13 @@ class CQLFProblem:
             the searched level (needed with ``center``).
         max_calls : int
             Solver calls allowed (a non-optimal first answer is retried if 2).
+        coarse : bool
+            Loose solver tolerances (a proposal for an early search step).
+        p_margin : bool
+            Without ``center``: require ``P >= t I`` (default, a well-centred ``P`` for
+            certificates) or only ``P >= 0`` (then an optimal ``t < 0`` comes with dual
+            ``Z_s`` whose ``C(h) <= (t / (n-1)) I`` is negative definite: the right problem
+            for an infeasibility certificate).
 
         Returns
         -------
@@ -407,7 +431,7 @@ class CQLFProblem:
         k = self.k
         p = self._set_levels(h, rho, kappa)
         if center is None:
-            self._NP.value = np.eye(k)
+            self._NP.value = np.eye(k) if p_margin else np.zeros((k, k))
             for N in self._Nct + self._Ndt:
                 N.value = np.eye(k)
         else:
@@ -430,7 +454,7 @@ class CQLFProblem:
                 par.value = _sym(N) / scale
             self._NP.value = np.zeros((k, k))
         t0 = time.perf_counter()
-        status, calls = solve_sdp(self.problem, k, max_calls)
+        status, calls = solve_sdp(self.problem, k, max_calls, coarse)
         seconds = time.perf_counter() - t0
         self.solves += calls
         P = self._P.value
@@ -438,4 +462,9 @@ class CQLFProblem:
         if P is None or t is None or not np.all(np.isfinite(P)):
             return SolveOutcome(status, None, None, seconds, calls)
         P = _sym(np.asarray(P, dtype=float))
-        return SolveOutcome(status, float(t), P, seconds, calls)
+        duals = None
+        if self.dt:
+            zs = [c.dual_value for c in self._dt_constraints]
+            if all(z is not None and np.all(np.isfinite(z)) for z in zs):
+                duals = tuple(_sym(np.asarray(z, dtype=float)) for z in zs)
+        return SolveOutcome(status, float(t), P, seconds, calls, duals)

@@ -54,9 +54,9 @@ from .exact import (
     to_level,
 )
 from .graphs import GraphSet
-from .lmi import CQLFProblem
-from .subspace import identity_rational, orth_to_rational, orthonormal_reduced
-from .verify import CheckResult, verify_lmis
+from .lmi import CQLFProblem, SolveOutcome
+from .subspace import helmert_basis, identity_rational, orth_to_rational, orthonormal_reduced
+from .verify import CheckResult, verify_lmis, verify_no_cqlf
 
 __all__ = ["max_certified_h", "max_decay_rate", "own_h", "own_rates", "cheap_candidates",
            "Candidate"]
@@ -314,6 +314,17 @@ class _Family:
         """How a level is displayed in the trace (the DT factor shows kappa, not theta)."""
         return theta
 
+    def upper_bound(self, out: SolveOutcome, theta: float) -> float | None:
+        """An upper bound on the level implied by one accurate solve at ``theta``, or None.
+
+        The sign of the margin: clearly negative means no CQLF at ``theta`` (a solver
+        claim, not a proof)."""
+        return theta if out.margin is not None and out.margin < _INFEASIBLE else None
+
+    def dual_bound(self, out: SolveOutcome) -> float | None:
+        """A level above which the solve's dual variables rule out a CQLF, or None."""
+        return None
+
 
 class _HFamily(_Family):
     name = "h"
@@ -330,6 +341,101 @@ class _HFamily(_Family):
 
     def exact_levels(self, theta, P, slack):
         return round_down(theta * (1 - slack)), Fraction(0), Fraction(1)
+
+    def dual_bound(self, out: SolveOutcome) -> float | None:
+        """The dual bound of a solve: no CQLF at any ``h > h_D`` (see :func:`dual_h_bound`)."""
+        return None if out.dt_duals is None else dual_h_bound(out.dt_duals, self.lbars)
+
+
+def prove_no_cqlf(gs: GraphSet, h: float, duals: Sequence[np.ndarray], rtol: float
+                  ) -> tuple[Fraction | None, CheckResult | None]:
+    """Turn a dual bound into an exact proof that no CQLF exists at any ``h' >= H``.
+
+    ``Z_s`` is moved to the rational basis (``M^{-1} Z M^{-T}``), factored as ``V V^T`` from
+    its positive eigenpairs and rounded to rationals (so ``Z_s`` stays PSD exactly); ``H``
+    is ``h`` rounded up, backed off by a fraction of ``rtol`` when needed.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : float
+        The dual bound (e.g. from :func:`dual_h_bound`).
+    duals : sequence of numpy.ndarray
+    rtol : float
+
+    Returns
+    -------
+    (Fraction or None, CheckResult or None)
+        The proved ``H`` (None if no attempt succeeded) and the last check.
+
+    Examples
+    --------
+    >>> H, res = prove_no_cqlf(GraphSet.example("path-3"), 2.0787, [np.eye(2)], 1e-3)
+    >>> float(H) >= 2.0787, res.valid
+    (True, True)
+    """
+    k = gs.n - 1
+    Minv = np.linalg.inv(helmert_basis(gs.n)[:, :k])
+    factors = []
+    for Z in duals:
+        Zr = Minv @ (0.5 * (Z + Z.T)) @ Minv.T
+        w, U = np.linalg.eigh(0.5 * (Zr + Zr.T))
+        keep = w > 1e-12 * max(float(np.max(w)), 1e-300)
+        V = U[:, keep] * np.sqrt(w[keep])
+        big = float(np.max(np.abs(V))) if V.size else 1.0
+        e = 50 - math.frexp(big)[1]
+        factors.append([[Fraction(round(math.ldexp(float(v), e)), 2 ** e) if e >= 0 else
+                         Fraction(round(math.ldexp(float(v), e)) * 2 ** (-e))
+                         for v in row] for row in V])
+    last = None
+    for slack in (1e-9, rtol / 20, rtol / 5, rtol / 2):
+        H = round_up(h * (1 + slack))
+        last = verify_no_cqlf(gs, H, factors)
+        if last.valid:
+            return H, last
+    return None, last
+
+
+def dual_h_bound(duals: Sequence[np.ndarray], lbars: Sequence[np.ndarray]) -> float | None:
+    """Upper bound on the largest CQLF ``h`` from dual matrices ``Z_s >= 0`` of the DT blocks.
+
+    With ``A = sum_s (Lbar_s Z_s + Z_s Lbar_s^T)`` and ``B = sum_s Lbar_s Z_s Lbar_s^T > 0``,
+    ``C(h) = A - h B`` is negative definite exactly for ``h > lambda_max(A, B)``, and then no
+    ``P > 0`` satisfies every DT LMI (:func:`lmicons.verify.verify_no_cqlf` proves it
+    exactly). Unlike the sign of a solver's margin, this bound does not depend on the solver
+    being accurate: any PSD ``Z`` gives a valid bound.
+
+    Parameters
+    ----------
+    duals : sequence of numpy.ndarray
+        PSD matrices, one per graph (orthonormal basis).
+    lbars : sequence of numpy.ndarray
+
+    Returns
+    -------
+    float or None
+        The bound, or None when ``B`` is not numerically positive definite.
+
+    Examples
+    --------
+    >>> lbars = list(orthonormal_reduced(GraphSet.example("path-3")))   # eigenvalues 1, 3
+    >>> dual_h_bound([np.diag([0.0, 1.0])], lbars) is None         # rank 1: B is singular
+    True
+    >>> round(dual_h_bound([np.eye(2)], lbars), 9)   # Z = I: max 2/lambda, weak but valid
+    2.0
+    """
+    Zs = []
+    for Z in duals:
+        w, U = np.linalg.eigh(0.5 * (Z + Z.T))
+        Zs.append((U * np.clip(w, 0.0, None)) @ U.T)  # the PSD part: still a valid multiplier
+    A = sum(L @ Z + Z @ L.T for L, Z in zip(lbars, Zs, strict=True))
+    B = sum(L @ Z @ L.T for L, Z in zip(lbars, Zs, strict=True))
+    try:
+        w = sla.eigh(0.5 * (A + A.T), 0.5 * (B + B.T), eigvals_only=True)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    v = float(w[-1])
+    return v if math.isfinite(v) else None
 
 
 class _RateFamily(_Family):
@@ -457,6 +563,7 @@ class _Engine:
         self.pool: list[_Pooled] = []
         self.hi = fam.limit
         self.hi_basis = fam.limit_basis
+        self.duals: list[tuple[float, tuple[np.ndarray, ...]]] = []
         self.solves = 0
 
     # bookkeeping
@@ -504,7 +611,8 @@ class _Engine:
                  (cand.label + ("; " + note if note else "")))
         return theta
 
-    def solve(self, kind: str, theta: float, center: np.ndarray | None
+    def solve(self, kind: str, theta: float, center: np.ndarray | None, coarse: bool = False,
+              p_margin: bool = True
               ) -> tuple[bool, float | None, float | None, np.ndarray | None]:
         """One SDP at level theta (if the budget allows).
 
@@ -513,17 +621,25 @@ class _Engine:
         if left <= 0:
             return False, None, None, None
         out = self.fam.problem.solve(center=center, d_level=self.fam.dlevels(theta),
-                                     max_calls=min(2, left), **self.fam.levels(theta))
+                                     max_calls=min(2, left), coarse=coarse,
+                                     p_margin=p_margin, **self.fam.levels(theta))
         self.solves += out.calls
         own = None
         note = "no information at this step"
+        if coarse:
+            note = "coarse tolerance; " + note
         if out.accurate:
             assert out.P is not None and out.margin is not None
             own = self.fam.value(out.P)
             note = self._admit(own, Candidate("SDP (Clarabel, cvxpy)", out.P))
-            if out.margin < _INFEASIBLE and theta < self.hi and (
-                    self.best is None or theta > self.best.theta):
-                self.hi, self.hi_basis = theta, "solver"
+            bound = None if coarse else self.fam.upper_bound(out, theta)
+            if bound is not None and bound < self.hi and (
+                    self.best is None or bound > self.best.theta):
+                self.hi, self.hi_basis = bound, "solver"
+            if not coarse and out.margin < 0:
+                dual = self.fam.dual_bound(out)
+                if dual is not None and out.dt_duals is not None:
+                    self.duals.append((dual, out.dt_duals))
         self.log(kind, theta, out.status, out.margin, own, out.seconds, note)
         if not out.accurate:
             return False, None, None, None
@@ -566,14 +682,27 @@ class _Engine:
             used.append(start.cand.P)
             level, P = start.theta, start.cand.P
             hist, crawl = [level], 0
+            coarse = True
             while not self.close() and self.budget():
-                ok, margin, own, newP = self.solve("dinkelbach", level, P)
+                # each step is posed just above the current level, so the step that finds
+                # no improvement is also the solve that bounds the bracket from above
+                target = level + 0.5 * rtol * self._scale(level)
+                ok, margin, own, newP = self.solve("dinkelbach", target, P, coarse=coarse)
                 if not ok:  # no answer: retry once with the plain normalisation
-                    ok, margin, own, newP = self.solve("dinkelbach", level, None)
+                    ok, margin, own, newP = self.solve("dinkelbach", target, None)
                 step = (own - level) if ok and own is not None and math.isfinite(own) else 0.0
                 if not (ok and margin is not None and margin > _CONVERGED
                         and step > 0.25 * rtol * self._scale(level)):
+                    if coarse:
+                        coarse = False  # a coarse answer decides nothing: redo it accurately
+                        continue
+                    if ok and margin is not None and margin > _INFEASIBLE and self.budget():
+                        # "feasible" but no better P (solver accuracy at the boundary): ask
+                        # once more with the plain normalisation, for the bracket
+                        self.solve("bracket", target, None)
                     break
+                # full accuracy once the steps become small
+                coarse = coarse and step > 1e3 * rtol * self._scale(level)
                 level, P = own, newP
                 # steps far too small to reach the upper end (e.g. a Jordan block: the
                 # supremum is not attained and P degenerates): stop after three of them
@@ -588,22 +717,16 @@ class _Engine:
                         guess = min(hist[-1] + d2 * r / (1 - r),
                                     self.hi - 0.5 * rtol * self._scale(self.hi))
                         if guess > level + rtol * self._scale(level):
-                            ok, _, own, newP = self.solve("extrapolate", guess, P)
+                            ok, _, own, newP = self.solve("extrapolate", guess, P,
+                                                          coarse=coarse)
                             if ok and own is not None and own > level:
                                 level, P = own, newP
                                 hist.append(level)
             best = self.best
-            if best is None or self.close() or level < best.theta * (1 - 0.25 * rtol):
+            if best is None or self.close() or level < best.theta - 0.25 * rtol * self._scale(
+                    best.theta):
                 continue  # this chain stalled below the best level: next start
-            # 4. the chain stalled at the top: one solve just above decides the bracket
-            above = best.theta + 0.5 * rtol * self._scale(best.theta)
-            if above >= self.hi or not self.budget():
-                return
-            ok, margin, _, _ = self.solve("bracket", above, best.cand.P)
-            if not ok:
-                ok, margin, _, _ = self.solve("bracket", above, None)
-            if self.best is best:
-                return  # infeasible just above (hi lowered) or no progress: done
+            return  # the chain stalled at the top, after a solve just above it
 
     def certificate(self, gs: GraphSet, method_prefix: str = ""
                     ) -> tuple[Certificate | None, CheckResult | None]:
@@ -646,6 +769,38 @@ def _check_rtol(rtol: float) -> float:
 
 
 # ---------------------------------------------------------------------------- public API
+def _prove_upper(gs: GraphSet, eng: _Engine, rtol: float, h_lo: float
+                 ) -> tuple[float | None, CheckResult | None]:
+    """Smallest ``H`` with an exact proof that no CQLF exists for ``h >= H``."""
+    best: float | None = None
+    last: CheckResult | None = None
+    tried = 0
+    for dual, duals in sorted(eng.duals, key=lambda d: d[0]):
+        if dual <= h_lo or tried >= 3:
+            continue
+        tried += 1
+        H, res = prove_no_cqlf(gs, dual, duals, rtol)
+        last = res
+        if H is not None:
+            best = float_above(H)
+            break
+    # Duals are accurate enough a little away from the boundary (the certificate's margin
+    # grows with the distance): probe 20 rtol above h_lo, then 400 rtol if that did not do.
+    for step in (20 * rtol, 400 * rtol):
+        if (best is not None and best <= h_lo * (1 + 5 * step)) or not eng.budget():
+            break
+        n0 = len(eng.duals)
+        # DT blocks >= t I with P >= 0 uncoupled: an optimal t < 0 has duals with C(h) < 0
+        eng.solve("upper-proof", h_lo * (1 + step), None, p_margin=False)
+        for dual, duals in eng.duals[n0:]:
+            if dual > h_lo:
+                H, res = prove_no_cqlf(gs, dual, duals, rtol)
+                last = res
+                if H is not None and (best is None or float_above(H) < best):
+                    best = float_above(H)
+    return best, last
+
+
 def max_certified_h(
     gs: GraphSet,
     *,
@@ -711,35 +866,60 @@ def max_certified_h(
     for cand in cheap_candidates(gs, h=levels):
         eng.add(cand)
     eng.run()
+    if eng.hi_basis == "solver" and eng.best is not None:
+        # the upper end, proved: dual certificates of the solves that came back infeasible,
+        # and if none proves a tight bound, one solve a little further up
+        proved, no_cqlf = _prove_upper(gs, eng, rtol, eng.best.theta)
+    else:
+        proved, no_cqlf = None, None
     cert, res = eng.certificate(gs)
-    hi = eng.hi
-    basis = eng.hi_basis
+    hi, basis = eng.hi, eng.hi_basis
     seconds = time.perf_counter() - t0
+    nec_up = h_nec_upper(gs, b.h_nec_graph)
     if cert is None:
         why = res.reason if res is not None else "no candidate P certifies any h > 0"
-        return MaxHResult(Verdict.INCONCLUSIVE, 0.0, hi, basis, b.h_nec, b.paper_bound,
-                          b.paper_theorem, eng.solves, None, tuple(steps),
-                          f"no certificate: {why}", rtol, seconds, graph_set=gs.name)
+        return MaxHResult(Verdict.INCONCLUSIVE, 0.0, hi if basis == "solver" else nec_up,
+                          basis, b.h_nec, b.paper_bound, b.paper_theorem, eng.solves, None,
+                          tuple(steps), f"no certificate: {why}", rtol, seconds,
+                          graph_set=gs.name, h_hi_proved=min(nec_up, proved or math.inf),
+                          h_hi_proved_basis="no-cqlf" if proved and proved < nec_up else "h_nec",
+                          no_cqlf_check=no_cqlf)
     h_lo = float_below(cert.h)
     if basis == "solver" and h_lo >= hi:  # the exact certificate refutes the solver's claim
         hi, basis = b.h_nec, "h_nec"
     if basis == "h_nec":
-        hi = h_nec_upper(gs, b.h_nec_graph)
-    gap = (hi - h_lo) / hi if hi > 0 else 0.0
-    if basis == "h_nec":
-        tail = (f"h_hi = h_nec: the DT mode of graph {b.h_nec_graph} alone fails from there on; "
-                f"relative gap {gap:.1e}")
+        hi = nec_up
+    if proved is not None and proved < nec_up:
+        h_proved, proved_basis = proved, "no-cqlf"
     else:
-        tail = (f"h_hi: Clarabel finds no CQLF at h_hi (a solver claim, not a proof); consensus "
-                f"itself may hold up to h_nec = {b.h_nec:.10g}; relative gap {gap:.1e}")
-    reason = f"h_lo proved exactly (every h in (0, h_lo]); {tail}"
+        h_proved, proved_basis, no_cqlf = nec_up, "h_nec", None
+    hi = min(hi, h_proved)
+    if hi == h_proved:
+        basis = proved_basis
+    gap = (hi - h_lo) / hi if hi > 0 else 0.0
+    parts = ["h_lo proved exactly (every h in (0, h_lo])"]
+    if basis == "h_nec":
+        parts.append(f"h_hi = h_nec: the DT mode of graph {b.h_nec_graph} alone fails from "
+                     "there on")
+    elif basis == "no-cqlf":
+        parts.append("h_hi proved exactly: no common quadratic Lyapunov function exists for "
+                     "h >= h_hi (dual certificate)")
+    else:
+        parts.append("h_hi: Clarabel finds no CQLF there (a solver claim, not a proof)")
+        if proved_basis == "no-cqlf":
+            parts.append(f"proved: no CQLF for h >= {h_proved:.10g}")
+    if basis != "h_nec":
+        parts.append(f"consensus itself may hold up to h_nec = {b.h_nec:.10g}")
+    parts.append(f"relative gap {gap:.1e}")
+    reason = "; ".join(parts)
     if gap > rtol:
         reason += (f". The bracket is wider than rtol = {rtol:g}: the search stopped after "
-                   f"{eng.solves} solves (solver accuracy, conditioning of P or budget); a "
-                   f"larger certified h may exist")
+                   f"{eng.solves} solves (solver accuracy near the boundary, conditioning of "
+                   "P, or budget)")
     return MaxHResult(Verdict.CERTIFIED, h_lo, hi, basis, b.h_nec, b.paper_bound,
                       b.paper_theorem, eng.solves, cert, tuple(steps), reason, rtol, seconds,
-                      graph_set=gs.name)
+                      graph_set=gs.name, h_hi_proved=h_proved, h_hi_proved_basis=proved_basis,
+                      no_cqlf_check=no_cqlf)
 
 
 def max_decay_rate(

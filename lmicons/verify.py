@@ -30,7 +30,7 @@ from .exact import fmpq_matrix, identity, is_positive_definite
 from .graphs import GraphSet
 from .subspace import rational_reduced
 
-__all__ = ["CheckResult", "LMICheck", "verify_lmis"]
+__all__ = ["CheckResult", "LMICheck", "verify_lmis", "verify_no_cqlf"]
 
 
 @dataclass(frozen=True)
@@ -189,3 +189,75 @@ def verify_lmis(
                            tuple(checks), seconds)
     return CheckResult(True, f"all {len(checks)} matrix inequalities proved positive definite "
                              "over the rationals", tuple(checks), seconds)
+
+
+def verify_no_cqlf(
+    gs: GraphSet,
+    h: Fraction,
+    Z: Sequence[Sequence[Sequence[Fraction]]],
+) -> CheckResult:
+    """Prove exactly that no common quadratic Lyapunov function exists at any ``h' >= h``.
+
+    The certificate is a family of positive semidefinite ``Z_s = V_s V_s^T`` (one per graph,
+    in the rational basis, given by the rational factors ``V_s``) with
+
+        C(h) = sum_s (Lrat_s Z_s + Z_s Lrat_s^T) - h sum_s Lrat_s Z_s Lrat_s^T  <  0.
+
+    Then for every ``P >= 0, P != 0``: ``sum_s <Z_s, F_s(P) - h G_s(P)> = <C(h), P> < 0``
+    (``F_s(P) = Lrat_s^T P + P Lrat_s``, ``G_s(P) = Lrat_s^T P Lrat_s``), so some DT LMI
+    ``F_s(P) - h G_s(P) >= 0`` fails; and ``C(h') <= C(h)`` for ``h' >= h``. This is the
+    dual (Farkas) side of the CQLF problem: it bounds what the CQLF method can certify, not
+    consensus itself. (The strict ``C(h) < 0`` asked for here is sufficient; near ``h_nec``
+    of a single graph only a singular ``Z`` with ``C(h) <= 0`` exists, and this check then
+    fails: the bound there is ``h_nec`` itself.)
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : Fraction
+        ``h > 0``.
+    Z : sequence of (n-1) x r rational matrices
+        The factors ``V_s``, one per graph (``Z_s = V_s V_s^T`` is PSD by construction).
+
+    Returns
+    -------
+    CheckResult
+        Valid iff ``-C(h)`` is positive definite (exact test).
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")
+    >>> V = [[[Fraction(1), Fraction(0)], [Fraction(0), Fraction(1)]]]   # Z = I
+    >>> verify_no_cqlf(gs, Fraction(21, 10), V).valid     # C(h) < 0 from h = 2.0787 on
+    True
+    >>> verify_no_cqlf(gs, Fraction(1), V).valid          # (h_nec = 2/3 needs a singular Z)
+    False
+
+    Notes
+    -----
+    One exact positive-definiteness test of size ``n - 1`` after O(m n^3) exact products.
+    """
+    t0 = time.perf_counter()
+    h = Fraction(h)
+    k = gs.n - 1
+    if h <= 0:
+        return CheckResult(False, f"h = {h} is not > 0")
+    if len(Z) != gs.m:
+        return CheckResult(False, f"{len(Z)} dual factors for {gs.m} graphs")
+    hq = _q(h)
+    C = flint.fmpq_mat(k, k)
+    for name, Lr, V in zip(gs.graph_names, rational_reduced(gs), Z, strict=True):
+        if len(V) != k or any(len(r) != len(V[0]) for r in V):
+            return CheckResult(False, f"dual factor of graph {name} is not {k} x r")
+        Vm = fmpq_matrix(V) if len(V[0]) else flint.fmpq_mat(k, 0)
+        Zs = Vm * Vm.transpose()
+        LZ = Lr * Zs
+        C = C + LZ + LZ.transpose() - hq * (LZ * Lr.transpose())
+    r = is_positive_definite(-C)
+    check = LMICheck("-C(h) > 0", r.positive_definite, r.method)
+    seconds = time.perf_counter() - t0
+    if not r.positive_definite:
+        return CheckResult(False, f"-C(h) is not positive definite ({r.method})", (check,),
+                           seconds)
+    return CheckResult(True, f"no CQLF exists for h >= {h}: -C(h) proved positive definite "
+                             "over the rationals", (check,), seconds)
