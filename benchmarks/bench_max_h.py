@@ -118,20 +118,6 @@ def naive_max_h(gs: lmicons.GraphSet, rtol: float, time_limit: float | None,
             "statuses": statuses, "complete": True}
 
 
-def naive_one_solve(gs: lmicons.GraphSet, time_limit: float) -> dict:
-    """One baseline solve at 0.99 h_nec (for sets too large to bisect in a benchmark)."""
-    prob, _ = naive_problem(list(orthonormal_reduced(gs)), 0.99 * analytic_bounds(gs).h_nec)
-    t0 = time.perf_counter()
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            prob.solve(solver=cp.CLARABEL, time_limit=time_limit)
-        status = prob.status
-    except cp.SolverError:
-        status = "solver_error"
-    return {"seconds": time.perf_counter() - t0, "status": status}
-
-
 # ---------------------------------------------------------------------------- driver
 DEFAULT = ([("directed", n, m) for n in (10, 20, 30) for m in (3, 5)]
            + [("permuted", n, m) for n in (10, 20, 30) for m in (3, 5)]
@@ -150,8 +136,12 @@ def main() -> None:
                     help="seconds per baseline bisection before it is cut off (900); a cut "
                          "run's time is a lower bound")
     ap.add_argument("--no-baseline-above", type=int, default=60,
-                    help="for n above this, time one baseline solve instead of bisecting")
+                    help="for n above this the baseline is not run (at n = 100 one naive solve "
+                         "took over 10 minutes and 20 GB here without finishing)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "max_h.json"))
+    ap.add_argument("--merge", action="store_true",
+                    help="replace matching rows of an existing --out file instead of rewriting "
+                         "it (each row still compares lmicons and the baseline in one run)")
     args = ap.parse_args()
     cases = DEFAULT
     if args.only:
@@ -179,19 +169,29 @@ def main() -> None:
                        time_ratio=base["seconds"] / ours,
                        h_rel_diff=(r.h_lo - base["h_lo"]) / r.h_lo)
         else:
-            one = naive_one_solve(gs, args.baseline_limit)
-            row.update(base_one_solve_seconds=one["seconds"], base_one_solve_status=one["status"],
-                       time_ratio_lower_bound=one["seconds"] / ours)
+            row.update(baseline="not run: one naive solve at n = 100 ran over 10 minutes and "
+                                "20 GB of memory on this machine without finishing")
         rows.append(row)
         print(json.dumps(row), flush=True)
-    out = Path(args.out)
+        all_rows = save(Path(args.out), rows, args.merge)  # after every row: nothing is lost
+    print()
+    print(table(all_rows))
+
+
+def save(out: Path, rows: list[dict], merge: bool) -> list[dict]:
+    """Write the results file (merging into an existing one if asked); returns its rows."""
     out.parent.mkdir(parents=True, exist_ok=True)
+    if merge and out.exists():
+        def key(r: dict) -> tuple:
+            return (r["family"], r["n"], r["m"], r["seed"])
+        new = {key(r): r for r in rows}
+        old = json.loads(out.read_text())["rows"]
+        rows = [new.pop(key(r), r) for r in old] + list(new.values())
     meta = {"rtol": RTOL, "python": platform.python_version(), "machine": platform.machine(),
             "cvxpy": cp.__version__, "lmicons": lmicons.__version__,
             "date": time.strftime("%Y-%m-%d")}
     out.write_text(json.dumps({"meta": meta, "rows": rows}, indent=1) + "\n")
-    print()
-    print(table(rows))
+    return rows
 
 
 def table(rows: list[dict]) -> str:
@@ -203,12 +203,9 @@ def table(rows: list[dict]) -> str:
             cut = "" if r["base_complete"] else ">= "
             bs, bt = cut + str(r["base_solves"]), cut + f"{r['base_seconds']:.1f}"
             ratio = cut + f"{r['time_ratio']:.1f}x"
-            diff = f"{r['h_rel_diff']:+.1e}"
+            diff = f"{r['h_rel_diff']:+.1e}" if r["base_h_lo"] > 0 else "no h found"
         else:
-            bs = "1 (timed)"
-            bt = f">= {r['base_one_solve_seconds']:.1f} per solve ({r['base_one_solve_status']})"
-            ratio = f">= {r['time_ratio_lower_bound']:.0f}x per solve"
-            diff = "n/a"
+            bs, bt, ratio, diff = "not run", "(see note)", "n/a", "n/a"
         proved = (r["h_hi_proved"] - r["h_lo"]) / r["h_hi_proved"]
         lines.append(f"| {r['family']} | {r['n']} | {r['m']} | {r['h_lo'] / r['h_nec']:.6f} | "
                      f"{r['gap']:.1e} | {proved:.1e} | {r['solves']} | {r['seconds']:.2f} | "

@@ -682,7 +682,7 @@ class _Engine:
             used.append(start.cand.P)
             level, P = start.theta, start.cand.P
             hist, crawl = [level], 0
-            coarse = True
+            coarse = len(used) == 1  # later chains start near the end: full accuracy
             while not self.close() and self.budget():
                 # each step is posed just above the current level, so the step that finds
                 # no improvement is also the solve that bounds the bracket from above
