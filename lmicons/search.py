@@ -663,11 +663,14 @@ class _Engine:
         probe = fam.limit - 0.5 * rtol * self._scale(fam.limit)
         b = self.best
         self.solve("probe", probe, None if b is None else b.cand.P)
-        # no valid P yet: relax toward the base level
+        # no well-conditioned P yet: plain margins (P >= t I keeps P well conditioned), at the
+        # best level found so far, then lower and lower toward the base level
         theta = probe
         tries = 0
-        while self.best is None and self.budget() and tries < 4:
-            theta = fam.base + (theta - fam.base) / 4
+        while self._starts([]) is None and self.budget() and tries < 5:
+            b = self.best
+            first = tries == 0 and b is not None
+            theta = b.theta if first else fam.base + (theta - fam.base) / 4
             self.solve("probe", theta, None)
             tries += 1
         # 2./3. Chains of Dinkelbach steps, each from a well-conditioned start: every step

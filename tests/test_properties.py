@@ -90,6 +90,13 @@ def test_max_certified_h_is_sound(spec):
         assert r.verdict is Verdict.DISPROVED and r.certificate is None
         return
     h_nec = h_nec_oracle(spec.laplacians())
+    if r.verdict is Verdict.INCONCLUSIVE:
+        # allowed only beyond the paper's theorems (a directed switching set may have no
+        # CQLF at all), and then certify() must not find one at a tiny h either
+        assert not gs.undirected and gs.m > 1
+        tiny = rational_fraction_of(h_nec, Fraction(1, 1000))
+        assert lmicons.certify(gs, tiny).verdict is not Verdict.CERTIFIED
+        return
     assert r.verdict is Verdict.CERTIFIED
     cert = r.certificate
     assert_sound_certificate(cert, spec)

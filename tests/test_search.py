@@ -345,3 +345,24 @@ def test_decay_rate_bad_arguments(example, h, rtol):
     """h must be > 0 and finite, rtol in [1e-12, 0.5]."""
     with pytest.raises(ArgumentError):
         max_decay_rate(example("path-3"), h, rtol=rtol)
+
+
+# A directed switching set (6 agents, 2 graphs, found by hypothesis): the probe's SDP P is
+# nearly singular (it cannot start a Dinkelbach chain nor survive rounding), P = I certifies
+# nothing, yet a CT common Lyapunov function exists: the search must still certify some h.
+ILL_CONDITIONED_PROBE = [
+    [[0, 0, 0, 0, 0, 0], [1, 0, 0, 2, 0, 1], ["1/2", 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0],
+     [1, 0, 0, 0, 0, 0], ["3/2", 0, 0, 2, 0, 0]],
+    [[0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0], ["3/2", 0, 0, 0, 0, 0], [0, 2, 0, 0, 0, 0],
+     [0, 0, 0, "1/2", 0, 0], [0, 0, 0, 2, "3/2", 0]],
+]
+
+
+def test_search_recovers_from_an_ill_conditioned_probe():
+    """max_certified_h certifies an h when certify() does at a small h (here h = 0.01)."""
+    gs = GraphSet.from_adjacency(ILL_CONDITIONED_PROBE)
+    assert lmicons.certify(gs, "0.01").verdict is Verdict.CERTIFIED
+    r = max_certified_h(gs)
+    assert r.verdict is Verdict.CERTIFIED
+    assert r.certificate.check().valid
+    assert r.h_lo >= 0.01
