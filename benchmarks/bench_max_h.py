@@ -75,7 +75,7 @@ def instance(family: str, n: int, m: int, seed: int) -> lmicons.GraphSet:
 
 # ---------------------------------------------------------------------------- baseline
 def naive_problem(lbars: list[np.ndarray], h: float) -> tuple[cp.Problem, cp.Variable]:
-    """A fresh margin problem at h, written the obvious way (DESIGN.md section 3 form)."""
+    """A fresh margin problem at h, written the obvious way (docs/DESIGN.md section 3 form)."""
     k = lbars[0].shape[0]
     P = cp.Variable((k, k), symmetric=True)
     t = cp.Variable()

@@ -4,7 +4,7 @@ Everything here is a formula evaluated in floating point: these numbers are orac
 context, not certificates. Certificates come from :mod:`lmicons.search` and are proved by
 :mod:`lmicons.verify`.
 
-Facts used (DESIGN.md sections 4-5):
+Facts used (docs/DESIGN.md sections 4-5):
 
 * ``h_nec = min_s min_i 2 Re(lambda_i) / |lambda_i|^2`` over the eigenvalues of the reduced
   ``Lbar_s``: at ``h >= h_nec`` some DT mode alone does not converge.

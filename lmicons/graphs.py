@@ -128,7 +128,7 @@ class GraphSet:
     """A finite family of weighted digraphs on the same agents (the switching topologies).
 
     Build one with :meth:`from_adjacency`, :meth:`from_networkx`, :meth:`load` (JSON/YAML in
-    the format of DESIGN.md section 8) or :meth:`example`. The constructor validates its
+    the format of docs/DESIGN.md section 8) or :meth:`example`. The constructor validates its
     arguments and raises :class:`~lmicons.errors.GraphSetError` naming the graph and entry.
 
     Parameters
@@ -398,7 +398,7 @@ class GraphSet:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, source: str = "graph set") -> GraphSet:
-        """Graph set from the file format of DESIGN.md section 8 (already parsed).
+        """Graph set from the file format of docs/DESIGN.md section 8 (already parsed).
 
         Parameters
         ----------
@@ -473,7 +473,7 @@ class GraphSet:
 
     @classmethod
     def load(cls, path: str | Path) -> GraphSet:
-        """Read a graph set from a JSON or YAML file (DESIGN.md section 8).
+        """Read a graph set from a JSON or YAML file (docs/DESIGN.md section 8).
 
         Numbers in the file are read exactly: ``0.1`` is 1/10; strings like ``"1/3"`` are
         accepted as weights.
@@ -642,7 +642,7 @@ class GraphSet:
         return SpanningTreeReport(self.graph_names[s], False, closed_groups=tuple(groups))
 
     def to_dict(self) -> dict[str, Any]:
-        """The file format of DESIGN.md section 8, with exact weights as strings.
+        """The file format of docs/DESIGN.md section 8, with exact weights as strings.
 
         Examples
         --------

@@ -1,6 +1,6 @@
 """The common-quadratic-Lyapunov LMIs (cvxpy model) and the one seam to the SDP solver.
 
-The LMIs of DESIGN.md section 3, in the orthonormal basis, for every graph ``s``:
+The LMIs of docs/DESIGN.md section 3, in the orthonormal basis, for every graph ``s``:
 
 * CT block ``Lbar_s^T P + P Lbar_s - 2 rho P > 0``;
 * DT block ``(kappa P - A_s^T P A_s) / h = c P + Lbar_s^T P + P Lbar_s - h Lbar_s^T P Lbar_s > 0``
@@ -120,7 +120,7 @@ def _sym(X: Any) -> Any:
 
 def block_margins(lbars: Sequence[np.ndarray], names: Sequence[str], P: np.ndarray, *,
                   h: float, rho: float = 0.0, kappa: float = 1.0) -> dict[str, float]:
-    """Smallest eigenvalue of every LMI of DESIGN.md section 3 at a numeric ``P``.
+    """Smallest eigenvalue of every LMI of docs/DESIGN.md section 3 at a numeric ``P``.
 
     Keys ``"P"``, ``"CT <graph>"`` (``Lbar^T P + P Lbar - 2 rho P``) and ``"DT <graph>"``
     (``kappa P - A^T P A``); ``P`` is normalized to ``trace P = n - 1`` first. Floating

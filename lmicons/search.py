@@ -1,7 +1,7 @@
 """Searches: the largest certified ``h`` and the best certified decay rates at ``h``.
 
 All searches share one engine over a *level* ``theta`` (``h``, ``rho_c``, ``-kappa`` or
-``alpha``), following DESIGN.md section 4:
+``alpha``), following docs/DESIGN.md section 4:
 
 1. **Cheap candidates first** (no SDP): ``P = I`` (optimal for undirected sets) and, for one
    digraph, ``P = (V V^*)^{-1}`` from the eigenvectors and the commuting construction (a CT
@@ -59,7 +59,7 @@ from .subspace import helmert_basis, identity_rational, orth_to_rational, orthon
 from .verify import CheckResult, verify_lmis, verify_no_cqlf
 
 __all__ = ["max_certified_h", "max_decay_rate", "own_h", "own_rates", "cheap_candidates",
-           "Candidate"]
+           "Candidate", "dual_h_bound", "prove_no_cqlf"]
 
 Progress = Callable[[SearchStep], None]
 
@@ -972,7 +972,7 @@ def max_decay_rate(
     Notes
     -----
     For undirected sets (``P = I``) and single diagonalizable digraphs
-    (``P = (V V^*)^{-1}``) the closed forms of DESIGN.md section 5 are reached with no SDP.
+    (``P = (V V^*)^{-1}``) the closed forms of docs/DESIGN.md section 5 are reached with no SDP.
     """
     t0 = time.perf_counter()
     hq = to_level(h, "h")
@@ -1036,8 +1036,8 @@ def max_decay_rate(
                                graph_set=gs.name, paper_rates=b.paper_rates)
     reason = "every rate proved exactly by its certificate"
     if b.rates_closed_form:
-        reason += ("; the mode-wise limits are the best values possible here (suprema; "
-                   "closed forms of DESIGN.md section 5)")
+        reason += ("; the mode-wise limits are the best values possible here (suprema; the "
+                   "closed forms for undirected sets and single digraphs)")
     short = [name for name, got, lim in (("rho_c", rho, rho_lim), ("alpha", alpha, a_lim))
              if lim > 0 and got < lim * (1 - rtol)]
     if kc is not None and _dt_exponent(kap) < _dt_exponent(kap_lim) * (1 - rtol):

@@ -1,4 +1,4 @@
-"""The disagreement subspace: the two bases of DESIGN.md section 2 and the reduced matrices.
+"""The disagreement subspace: the two bases of docs/DESIGN.md section 2 and the reduced matrices.
 
 Consensus is stability of the quotient of R^n by span{1}. lmicons uses two coordinates on it:
 
