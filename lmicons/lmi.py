@@ -36,11 +36,39 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
-__all__ = ["CQLFProblem", "SolveOutcome", "block_margins", "ct_block", "dt_block", "solve_sdp",
+__all__ = ["CQLFProblem", "SolveOutcome", "block_margins", "ct_block", "dt_block",
+           "lyapunov_terms", "solve_sdp",
            "solver_settings"]
 
 
 # ---------------------------------------------------------------------------- the LMIs
+def lyapunov_terms(Lb: Any, P: Any) -> tuple[Any, Any]:
+    """The two terms every LMI here is built from: ``F = Lbar^T P + P Lbar`` and
+    ``G = Lbar^T P Lbar``.
+
+    CT block ``F - 2 rho P``; DT block ``c P + F - h G``; the level ``h`` a ``P`` certifies is
+    ``lambda_min(F, G)``. With ``Lbar^T`` in place of ``Lbar`` the same terms are the adjoint
+    maps ``Lbar Z + Z Lbar^T`` and ``Lbar Z Lbar^T`` used by dual certificates.
+
+    Parameters
+    ----------
+    Lb : numpy.ndarray or cvxpy expression
+        Reduced generator ``Lbar`` of one graph.
+    P : numpy.ndarray or cvxpy expression
+
+    Returns
+    -------
+    (F, G)
+
+    Examples
+    --------
+    >>> F, G = lyapunov_terms(np.array([[3.0]]), np.array([[1.0]]))
+    >>> F.tolist(), G.tolist()
+    ([[6.0]], [[9.0]])
+    """
+    return Lb.T @ P + P @ Lb, Lb.T @ P @ Lb
+
+
 def ct_block(Lb: Any, P: Any, rho: Any) -> Any:
     """CT Lyapunov block ``Lbar^T P + P Lbar - 2 rho P`` (``> 0``: ``dV/dt <= -2 rho V``).
 
@@ -65,7 +93,7 @@ def ct_block(Lb: Any, P: Any, rho: Any) -> Any:
     >>> ct_block(np.array([[2.0]]), np.array([[1.0]]), 0.5).tolist()
     [[3.0]]
     """
-    return Lb.T @ P + P @ Lb - 2 * rho * P
+    return lyapunov_terms(Lb, P)[0] - 2 * rho * P
 
 
 def dt_block(Lb: Any, P: Any, h: Any, c: Any) -> Any:
@@ -97,7 +125,8 @@ def dt_block(Lb: Any, P: Any, h: Any, c: Any) -> Any:
     >>> bool(np.isclose(dt_block(Lb, P, h, (kappa - 1) / h)[0, 0], (kappa - A * A) / h))
     True
     """
-    return c * P + Lb.T @ P + P @ Lb - h * (Lb.T @ P @ Lb)
+    F, G = lyapunov_terms(Lb, P)
+    return c * P + F - h * G
 
 
 def _d_ct(Lb: np.ndarray, P: np.ndarray, wrt: str) -> np.ndarray | None:
@@ -108,7 +137,7 @@ def _d_ct(Lb: np.ndarray, P: np.ndarray, wrt: str) -> np.ndarray | None:
 def _d_dt(Lb: np.ndarray, P: np.ndarray, wrt: str) -> np.ndarray | None:
     """Partial derivative of :func:`dt_block` with respect to a parameter."""
     if wrt == "h":
-        return -(Lb.T @ P @ Lb)
+        return -lyapunov_terms(Lb, P)[1]
     if wrt == "c":
         return P
     return None

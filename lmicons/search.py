@@ -14,7 +14,10 @@ All searches share one engine over a *level* ``theta`` (``h``, ``rho_c``, ``-kap
    ``block(P; theta_k) >= t (-d block / d theta)(P_k)``; then *jump* to the new ``P``'s own
    level. When the steps shrink geometrically an Aitken-extrapolated level is probed (a
    feasible answer jumps further; an infeasible one lowers the upper end).
-4. **Bracket**: a solve just above the best level that comes back infeasible gives ``hi``.
+4. **Bracket**: each Dinkelbach step is posed just above the current level, so the step
+   that finds nothing better is the failed solve that gives ``hi`` (a solver claim). For
+   ``h``, the upper end is then proved: dual variables of an infeasible solve give an exact
+   certificate that no CQLF exists above ``h_hi_proved`` (:func:`prove_no_cqlf`).
 
 Solver statuses other than ``optimal`` count as "no information at this step". Whatever the
 solver says, nothing is *certified* until :func:`lmicons.verify.verify_lmis` proves the
@@ -54,7 +57,7 @@ from .exact import (
     to_level,
 )
 from .graphs import GraphSet
-from .lmi import CQLFProblem, SolveOutcome
+from .lmi import CQLFProblem, SolveOutcome, lyapunov_terms
 from .subspace import helmert_basis, identity_rational, orth_to_rational, orthonormal_reduced
 from .verify import CheckResult, verify_lmis, verify_no_cqlf
 
@@ -234,7 +237,7 @@ def own_h(P: np.ndarray, lbars: list[np.ndarray]) -> float:
     """
     if not _pd(P):
         return -math.inf
-    return min(_gev_min(L.T @ P + P @ L, L.T @ P @ L) for L in lbars)
+    return min(_gev_min(*lyapunov_terms(L, P)) for L in lbars)
 
 
 def own_rates(P: np.ndarray, lbars: list[np.ndarray], h: float) -> tuple[float, float]:
@@ -265,9 +268,10 @@ def own_rates(P: np.ndarray, lbars: list[np.ndarray], h: float) -> tuple[float, 
     """
     if not _pd(P):
         return -math.inf, math.inf
-    k = P.shape[0]
-    rho = min(_gev_min(L.T @ P + P @ L, 2 * P) for L in lbars)
-    kap = -min(_gev_min(-(np.eye(k) - h * L).T @ P @ (np.eye(k) - h * L), P) for L in lbars)
+    terms = [lyapunov_terms(L, P) for L in lbars]
+    rho = min(_gev_min(F, 2 * P) for F, _ in terms)
+    # A^T P A = P - h F + h^2 G with A = I - h Lbar
+    kap = -min(_gev_min(-(P - h * F + h * h * G), P) for F, G in terms)
     return rho, kap
 
 
@@ -428,8 +432,9 @@ def dual_h_bound(duals: Sequence[np.ndarray], lbars: Sequence[np.ndarray]) -> fl
     for Z in duals:
         w, U = np.linalg.eigh(0.5 * (Z + Z.T))
         Zs.append((U * np.clip(w, 0.0, None)) @ U.T)  # the PSD part: still a valid multiplier
-    A = sum(L @ Z + Z @ L.T for L, Z in zip(lbars, Zs, strict=True))
-    B = sum(L @ Z @ L.T for L, Z in zip(lbars, Zs, strict=True))
+    adj = [lyapunov_terms(L.T, Z) for L, Z in zip(lbars, Zs, strict=True)]  # the adjoints
+    A = sum(F for F, _ in adj)
+    B = sum(G for _, G in adj)
     try:
         w = sla.eigh(0.5 * (A + A.T), 0.5 * (B + B.T), eigvals_only=True)
     except (np.linalg.LinAlgError, ValueError):
