@@ -7,6 +7,9 @@ systems"): the network switches arbitrarily between CT modes ``dx/dt = -L_s x`` 
 * :func:`certify` - does the network reach consensus under arbitrary switching at ``h``?
 * :func:`max_certified_h` - the largest certified ``h``, bracketed;
 * :func:`max_decay_rate` - the best certified decay rates at ``h``;
+* :func:`find_counterexample` - a switching cycle that provably does not converge;
+* :func:`simulate` / :func:`plot_simulation` - trajectories along a schedule, the paper's
+  figures with ``V`` against the certified bound;
 * :func:`analytic_bounds` - the paper's bounds and the closed forms, for comparison;
 * :func:`check` / :func:`load_certificate` - re-prove a certificate with no solver.
 
@@ -22,14 +25,17 @@ from .bounds import AnalyticBounds, analytic_bounds, nonlinear_protocol_bound
 from .certificate import (
     Certificate,
     CertifyResult,
+    Counterexample,
     DecayRateResult,
     Disproof,
+    FalsifyResult,
     MaxHResult,
     SearchStep,
     Verdict,
     check,
     load_certificate,
 )
+from .cycles import CycleCheck, check_cycle
 from .decide import certify
 from .errors import (
     ArgumentError,
@@ -39,8 +45,11 @@ from .errors import (
     LmiconsError,
     LmiconsWarning,
 )
+from .falsify import find_counterexample, find_growing_product, smallest_falsified_h
 from .graphs import GraphSet, example_names
+from .plot import plot_simulation
 from .search import max_certified_h, max_decay_rate
+from .simulate import Schedule, Segment, SimulationResult, simulate
 from .verify import CheckResult
 
 __version__ = "0.1.0"
@@ -52,6 +61,9 @@ __all__ = [
     "CertificateError",
     "CertifyResult",
     "CheckResult",
+    "Counterexample",
+    "CycleCheck",
+    "FalsifyResult",
     "DecayRateResult",
     "DimensionError",
     "Disproof",
@@ -60,14 +72,23 @@ __all__ = [
     "LmiconsError",
     "LmiconsWarning",
     "MaxHResult",
+    "Schedule",
     "SearchStep",
+    "Segment",
+    "SimulationResult",
     "Verdict",
     "analytic_bounds",
     "certify",
     "check",
+    "check_cycle",
     "example_names",
+    "find_counterexample",
+    "find_growing_product",
     "load_certificate",
     "max_certified_h",
     "max_decay_rate",
     "nonlinear_protocol_bound",
+    "plot_simulation",
+    "simulate",
+    "smallest_falsified_h",
 ]

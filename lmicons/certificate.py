@@ -6,7 +6,10 @@
   (exact weights), ``h``, ``rho_c``, ``kappa`` and ``P`` as exact rationals. ``save`` /
   :func:`load_certificate` write and read it; :func:`check` re-proves it.
 * :class:`Disproof` - a mode that does not converge (or decays too slowly), with evidence.
-* :class:`CertifyResult`, :class:`MaxHResult`, :class:`DecayRateResult` - what the API returns.
+* :class:`Counterexample` - a switching cycle that does not converge, with its rigorous
+  check; saved and re-checked like a certificate (format ``lmicons-counterexample/1``).
+* :class:`CertifyResult`, :class:`MaxHResult`, :class:`DecayRateResult`,
+  :class:`FalsifyResult` - what the API returns.
 """
 
 from __future__ import annotations
@@ -24,7 +27,8 @@ from typing import Any
 import flint
 import numpy as np
 
-from .errors import CertificateError, GraphSetError
+from .cycles import CycleCheck, check_cycle, cycle_str, parse_cycle
+from .errors import ArgumentError, CertificateError, GraphSetError
 from .exact import arb_lower, float_below, fraction_str
 from .graphs import GraphSet
 from .subspace import rational_to_orth
@@ -34,6 +38,8 @@ __all__ = [
     "Verdict",
     "Certificate",
     "Disproof",
+    "Counterexample",
+    "FalsifyResult",
     "SearchStep",
     "CertifyResult",
     "MaxHResult",
@@ -45,6 +51,7 @@ __all__ = [
 ]
 
 FORMAT = "lmicons-certificate/1"
+COUNTEREXAMPLE_FORMAT = "lmicons-counterexample/1"
 VERSION = "0.1.0"
 
 
@@ -290,19 +297,20 @@ def dumps(obj: Any, indent: int = 1) -> str:
     return enc(obj, 0) + "\n"
 
 
-def load_certificate(path: str | Path) -> Certificate:
-    """Read a certificate file written by :meth:`Certificate.save`.
+def load_certificate(path: str | Path) -> Certificate | Counterexample:
+    """Read a certificate (or counterexample) file written by :meth:`Certificate.save`
+    (:meth:`Counterexample.save`).
 
     Parameters
     ----------
     path : str or Path
-        A JSON certificate file (format ``lmicons-certificate/1``). Numbers are read
-        exactly.
+        A JSON file of format ``lmicons-certificate/1`` or ``lmicons-counterexample/1``.
+        Numbers are read exactly.
 
     Returns
     -------
-    Certificate
-        Not yet checked: call :meth:`Certificate.check` or :func:`check` to re-prove it.
+    Certificate or Counterexample
+        Not yet checked: call its ``check()`` or :func:`check` to re-prove it.
 
     Raises
     ------
@@ -327,21 +335,23 @@ def load_certificate(path: str | Path) -> Certificate:
         raise CertificateError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
     except json.JSONDecodeError as exc:
         raise CertificateError(f"{path}: not valid JSON: {exc}") from None
+    if isinstance(data, dict) and data.get("format") == COUNTEREXAMPLE_FORMAT:
+        return Counterexample.from_dict(data, source=str(path))
     return Certificate.from_dict(data, source=str(path))
 
 
-def check(certificate: Certificate | str | Path) -> CheckResult:
-    """Re-prove a certificate exactly, with no solver.
+def check(certificate: Certificate | Counterexample | str | Path) -> CheckResult | CycleCheck:
+    """Re-prove a certificate (or a counterexample) exactly, with no solver.
 
     Parameters
     ----------
-    certificate : Certificate or path
+    certificate : Certificate, Counterexample or path
         A path is loaded first; a file that cannot be parsed gives an invalid result with
         the reason (not an exception).
 
     Returns
     -------
-    CheckResult
+    CheckResult or CycleCheck
         ``.valid`` and ``.reason``.
 
     Examples
@@ -351,7 +361,7 @@ def check(certificate: Certificate | str | Path) -> CheckResult:
     >>> lmicons.check(cert).valid
     True
     """
-    if not isinstance(certificate, Certificate):
+    if not isinstance(certificate, (Certificate, Counterexample)):
         try:
             certificate = load_certificate(certificate)
         except CertificateError as exc:
@@ -575,6 +585,16 @@ class MaxHResult:
     h_hi_proved_basis : str
     no_cqlf_check : CheckResult or None
         The exact check of the dual certificate behind ``"no-cqlf"``.
+    h_fals : float or None
+        The smallest ``h`` at which a checked counterexample was found (a switching cycle
+        that does not converge; rounded up to a float): consensus under arbitrary switching
+        fails there, so the true limit lies in ``[h_lo, h_fals]``. None when none was found
+        (or the search was switched off).
+    counterexample : Counterexample or None
+        The cycle behind ``h_fals`` (its exact ``h`` is ``counterexample.h``).
+    falsify_searches, falsify_products : int
+        Counterexample searches made and cycles they examined.
+    falsify_seconds : float
     h_nec : float
     paper_bound : float or None
     paper_theorem : str or None
@@ -614,11 +634,24 @@ class MaxHResult:
     h_hi_proved: float = math.inf
     h_hi_proved_basis: str = "none"
     no_cqlf_check: CheckResult | None = None
+    h_fals: float | None = None
+    counterexample: Counterexample | None = None
+    falsify_searches: int = 0
+    falsify_products: int = 0
+    falsify_seconds: float = 0.0
 
     @property
     def gap(self) -> float:
         """Relative width ``(h_hi - h_lo) / h_hi`` of the bracket."""
         return (self.h_hi - self.h_lo) / self.h_hi if self.h_hi > 0 else 0.0
+
+    @property
+    def falsified_gap(self) -> float | None:
+        """Relative width ``(h_fals - h_lo) / h_fals`` of the bracket on the true limit
+        (None without ``h_fals``)."""
+        if self.h_fals is None or self.h_fals <= 0:
+            return None
+        return (self.h_fals - self.h_lo) / self.h_fals
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -628,6 +661,15 @@ class MaxHResult:
             "h_hi_proved": _json_float(self.h_hi_proved),
             "h_hi_proved_basis": self.h_hi_proved_basis,
             "no_cqlf_check": None if self.no_cqlf_check is None else self.no_cqlf_check.to_dict(),
+            "h_fals": self.h_fals,
+            "h_fals_exact": None if self.counterexample is None
+            else fraction_str(self.counterexample.h),
+            "falsified_gap": self.falsified_gap,
+            "counterexample": None if self.counterexample is None
+            else self.counterexample.to_dict(),
+            "falsify_searches": self.falsify_searches,
+            "falsify_products": self.falsify_products,
+            "falsify_seconds": self.falsify_seconds,
             "h_nec": self.h_nec, "paper_bound": self.paper_bound,
             "paper_theorem": self.paper_theorem, "sdp_solves": self.sdp_solves,
             "rtol": self.rtol, "seconds": self.seconds, "reason": self.reason,
@@ -649,6 +691,15 @@ class MaxHResult:
             lines.append(f"  h_hi, proved              {self.h_hi_proved:.10g}   "
                          f"[{names.get(self.h_hi_proved_basis, self.h_hi_proved_basis)}]")
         lines.append(f"  relative gap              {self.gap:.2e}")
+        if self.counterexample is not None:
+            cyc = cycle_str(self.counterexample.cycle)
+            cyc = cyc if len(cyc) <= 60 else cyc[:57] + "..."
+            lines.append(f"  h_fals (disproved)        {self.h_fals:.10g}   [{cyc}]")
+            lines.append(f"  true limit in             [{self.h_lo:.10g}, {self.h_fals:.10g}]"
+                         f"   (relative width {self.falsified_gap:.2e})")
+        elif self.falsify_searches:
+            lines.append(f"  h_fals                    none found ({self.falsify_searches} "
+                         f"searches)")
         lines.append(f"  h_nec (necessary)         {self.h_nec:.10g}")
         if self.paper_bound is not None:
             lines.append(f"  paper bound ({self.paper_theorem})    {self.paper_bound:.10g}")
@@ -751,5 +802,216 @@ class DecayRateResult:
             lines.append(f"  paper's printed formulas ({p.theorem}): rho_c = {p.rho_c:.7g}, "
                          f"kappa = {p.kappa:.7g}, alpha = {p.alpha:.7g}")
         lines.append(f"  SDP solves {self.sdp_solves}, time {self.seconds:.2f} s")
+        lines.append(f"  {self.reason}")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- counterexamples
+def _step_to_list(step: tuple) -> list[str]:
+    return ["DT", step[1]] if step[0] == "DT" else ["CT", step[1], fraction_str(step[2])]
+
+
+@dataclass(frozen=True)
+class Counterexample:
+    """A switching cycle that provably does not converge: consensus under arbitrary
+    switching is false at ``h``.
+
+    Attributes
+    ----------
+    graph_set : GraphSet
+    h : Fraction
+    cycle : tuple of tuple
+        ``("DT", graph)`` / ``("CT", graph, tau)`` steps, first applied first; repeated
+        forever it keeps some disagreement from decaying.
+    evidence : CycleCheck
+        The rigorous check that was made (re-run by :meth:`check`).
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> cex = lmicons.find_counterexample(GraphSet.example("path-3"), "0.7").counterexample
+    >>> cex.cycle, cex.check().valid
+    ((('DT', 'P3'),), True)
+    >>> Counterexample(cex.graph_set, Fraction(3, 5), cex.cycle, cex.evidence).check().valid
+    False
+    """
+
+    graph_set: GraphSet
+    h: Fraction
+    cycle: tuple[tuple, ...]
+    evidence: CycleCheck = field(repr=False)
+
+    def check(self) -> CycleCheck:
+        """Re-prove that the cycle does not converge (exact / ball arithmetic, no solver)."""
+        return check_cycle(self.graph_set, self.h, self.cycle)
+
+    @property
+    def claim(self) -> str:
+        """The statement this counterexample proves, in words."""
+        gs = self.graph_set
+        return (f"The switched system on graph set {gs.name!r} ({gs.m} graph(s), {gs.n} agents) "
+                f"does NOT reach consensus under arbitrary switching at h = "
+                f"{fraction_str(self.h)}: repeating the cycle {cycle_str(self.cycle)} forever, "
+                f"its transition matrix T on the disagreement subspace has spectral radius "
+                f">= 1, so an eigenvector's disagreement never decays.")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary; ``h`` and the durations are exact strings."""
+        return {
+            "format": COUNTEREXAMPLE_FORMAT, "claim": self.claim,
+            "h": fraction_str(self.h), "cycle": [_step_to_list(s) for s in self.cycle],
+            "cycle_text": cycle_str(self.cycle),
+            "basis": "T = A_k ... A_1 on y_i = x_i - x_n; DT step A = I - h Lrat_g, CT step "
+                     "A = expm(-Lrat_g tau)",
+            "evidence": self.evidence.to_dict(),
+            "graph_set": self.graph_set.to_dict(),
+            "provenance": {"lmicons": VERSION, "created": now()},
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write the counterexample as JSON; :func:`check` re-proves the file. Returns the
+        path."""
+        path = Path(path)
+        path.write_text(dumps(self.to_dict()), encoding="utf-8")
+        return path
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "counterexample") -> Counterexample:
+        """Read a counterexample from its JSON dictionary (exact strings); the evidence is
+        recomputed by checking it."""
+        if not isinstance(data, dict):
+            raise CertificateError(f"{source}: not a JSON object")
+        missing = [k for k in ("h", "cycle", "graph_set") if k not in data]
+        if missing:
+            raise CertificateError(f"{source}: missing key(s) {', '.join(missing)}")
+        if data.get("format") != COUNTEREXAMPLE_FORMAT:
+            raise CertificateError(f"{source}: unknown format {data.get('format')!r} "
+                                   f"(expected {COUNTEREXAMPLE_FORMAT!r})")
+        try:
+            gs = GraphSet.from_dict(data["graph_set"], source=f"{source}: graph_set")
+            h = Fraction(str(data["h"]).strip())
+            if h <= 0:
+                raise CertificateError(f"{source}: h must be > 0")
+            cycle = parse_cycle(gs, [tuple(s) if isinstance(s, list) else s
+                                     for s in data["cycle"]])
+        except (GraphSetError, ArgumentError) as exc:
+            raise CertificateError(f"{source}: {exc}") from None
+        except (ValueError, ZeroDivisionError, TypeError):
+            raise CertificateError(f"{source}: h = {data['h']!r} is not a rational") from None
+        return cls(gs, h, cycle, check_cycle(gs, h, cycle))
+
+    def __str__(self) -> str:
+        return (f"Counterexample for {self.graph_set.name!r} at h = {fraction_str(self.h)}: "
+                f"{cycle_str(self.cycle)} ({self.evidence.method})")
+
+
+@dataclass(frozen=True)
+class FalsifyResult:
+    """Result of :func:`lmicons.find_counterexample`.
+
+    Attributes
+    ----------
+    verdict : Verdict
+        DISPROVED when a cycle was proved not to converge, else INCONCLUSIVE.
+    reason : str
+    graph_set : str
+    h : float
+    h_exact : Fraction
+    max_length : int
+    taus : tuple of Fraction
+        CT durations searched.
+    modes : str
+    norm : str
+        The pruning norm used.
+    products : int
+        Products (cycles) examined.
+    checks : int
+        Rigorous checks made.
+    exhaustive : bool
+        No length was truncated: every cycle of up to ``max_length`` steps was covered.
+    growth_lower : float
+        Best growth per step ``rho(T)^(1/length)`` seen (floating point).
+    growth_upper : float or None
+        Gripenberg's bound on the growth of every switching among exactly these steps, when
+        the search was exhaustive (floating point).
+    best_cycle : tuple
+        The cycle with the largest growth per step seen.
+    seconds : float
+    cycle : tuple or None
+        The disproving cycle (DISPROVED only).
+    check : CycleCheck or None
+        The rigorous check of ``cycle`` (or of ``candidate``).
+    counterexample : Counterexample or None
+    candidate : tuple or None
+        A cycle floating point says grows, whose rigorous check failed (INCONCLUSIVE).
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> r = lmicons.find_counterexample(GraphSet.example("path-3"), "0.7")
+    >>> r.verdict.name, r.products > 0, r.counterexample.check().valid
+    ('DISPROVED', True, True)
+    """
+
+    verdict: Verdict
+    reason: str
+    graph_set: str
+    h: float
+    h_exact: Fraction
+    max_length: int
+    taus: tuple[Fraction, ...]
+    modes: str
+    norm: str
+    products: int
+    checks: int
+    exhaustive: bool
+    growth_lower: float
+    growth_upper: float | None
+    best_cycle: tuple
+    seconds: float
+    cycle: tuple | None = None
+    check: CycleCheck | None = None
+    counterexample: Counterexample | None = None
+    candidate: tuple | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        def cyc(c: tuple | None) -> Any:
+            return None if c is None else [_step_to_list(s) for s in c]
+        return {
+            "verdict": self.verdict.name, "reason": self.reason, "graph_set": self.graph_set,
+            "h": fraction_str(self.h_exact), "max_length": self.max_length,
+            "taus": [fraction_str(t) for t in self.taus], "modes": self.modes,
+            "norm": self.norm, "products": self.products, "checks": self.checks,
+            "exhaustive": self.exhaustive, "growth_lower": _json_float(self.growth_lower),
+            "growth_upper": _json_float(self.growth_upper),
+            "best_cycle": cyc(self.best_cycle), "cycle": cyc(self.cycle),
+            "candidate": cyc(self.candidate),
+            "check": None if self.check is None else self.check.to_dict(),
+            "seconds": self.seconds,
+            "counterexample": None if self.counterexample is None
+            else self.counterexample.to_dict(),
+        }
+
+    def __str__(self) -> str:
+        lines = [f"{self.verdict.name}: counterexample search for {self.graph_set} at "
+                 f"h = {fraction_str(self.h_exact)}", ""]
+        if self.cycle is not None:
+            lines.append(f"  cycle                {cycle_str(self.cycle)}")
+            lines.append(f"  rho(T)               {self.check.rho:.10g}  (rigorous lower "
+                         f"bound {self.check.rho_lower:.10g}, {self.check.method})")
+        elif self.candidate is not None:
+            lines.append(f"  candidate (unproved) {cycle_str(self.candidate)}")
+        if self.best_cycle and self.cycle is None:
+            lines.append(f"  best cycle seen      {cycle_str(self.best_cycle)}")
+        lines.append(f"  growth per step      {self.growth_lower:.10g} (best seen)"
+                     + ("" if self.growth_upper is None else
+                        f", <= {self.growth_upper:.10g} for these steps (Gripenberg)"))
+        taus = ", ".join(fraction_str(t) for t in self.taus) or "none"
+        lines.append(f"  searched             cycles of <= {self.max_length} steps, modes "
+                     f"{self.modes}, CT tau in {{{taus}}}, norm: {self.norm}")
+        lines.append(f"  cycles examined      {self.products}"
+                     + ("" if self.exhaustive else " (levels truncated)"))
+        lines.append(f"  rigorous checks      {self.checks}")
+        lines.append(f"  time                 {self.seconds:.2f} s")
         lines.append(f"  {self.reason}")
         return "\n".join(lines)

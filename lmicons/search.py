@@ -29,9 +29,10 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
 from fractions import Fraction
+from typing import Any
 
 import control
 import numpy as np
@@ -46,6 +47,7 @@ from .certificate import (
     Verdict,
     now,
 )
+from .cycles import cycle_str
 from .disproof import dt_mode_disproof, h_nec_upper, spanning_tree_disproof
 from .errors import ArgumentError
 from .exact import (
@@ -56,6 +58,7 @@ from .exact import (
     round_up,
     to_level,
 )
+from .falsify import smallest_falsified_h
 from .graphs import GraphSet
 from .lmi import CQLFProblem, SolveOutcome, lyapunov_terms
 from .subspace import helmert_basis, identity_rational, orth_to_rational, orthonormal_reduced
@@ -815,6 +818,8 @@ def max_certified_h(
     rtol: float = 1e-6,
     max_solves: int = 40,
     progress: Progress | None = None,
+    falsify: bool = True,
+    falsify_options: Mapping[str, Any] | None = None,
 ) -> MaxHResult:
     """The largest sampling period with an exact CQLF certificate, bracketed.
 
@@ -827,13 +832,22 @@ def max_certified_h(
         Budget of SDP solves.
     progress : callable, optional
         Called with every :class:`SearchStep` (the CLI prints a progress line).
+    falsify : bool
+        Also bracket the true limit from above: ``h_fals``, the smallest ``h`` at which a
+        checked counterexample (a switching cycle that does not converge) was found, by
+        :func:`lmicons.falsify.smallest_falsified_h` between ``h_lo`` and ``h_nec``. When
+        ``h_lo`` reaches ``h_nec`` this is one rigorous single-mode check (no search).
+    falsify_options : mapping, optional
+        Passed to :func:`lmicons.falsify.smallest_falsified_h` (``rtol`` default 1e-3,
+        ``max_searches`` 12, and the search's ``max_length`` default 10, ``taus``, ...). The
+        pruning norm defaults to the certificate's ``P``.
 
     Returns
     -------
     MaxHResult
         ``h_lo`` with its exact certificate (which proves every ``h`` in ``(0, h_lo]``),
-        ``h_hi`` and its basis, ``h_nec``, the paper's bound, the number of SDP solves and
-        the trace.
+        ``h_hi`` and its basis, ``h_fals`` with its counterexample, ``h_nec``, the paper's
+        bound, the number of SDP solves and the trace.
 
     Raises
     ------
@@ -859,6 +873,12 @@ def max_certified_h(
     _check_budget(max_solves)
     b = analytic_bounds(gs)
     steps: list[SearchStep] = []
+
+    def finish(r: MaxHResult) -> MaxHResult:
+        if not falsify:
+            return r
+        return _with_falsification(gs, r, t0, dict(falsify_options or {}))
+
     nod = spanning_tree_disproof(gs)
     if nod is not None:
         return MaxHResult(Verdict.DISPROVED, 0.0, 0.0, "none", 0.0, None, None, 0, None, (),
@@ -886,12 +906,12 @@ def max_certified_h(
     nec_up = h_nec_upper(gs, b.h_nec_graph)
     if cert is None:
         why = res.reason if res is not None else "no candidate P certifies any h > 0"
-        return MaxHResult(Verdict.INCONCLUSIVE, 0.0, hi if basis == "solver" else nec_up,
+        return finish(MaxHResult(Verdict.INCONCLUSIVE, 0.0, hi if basis == "solver" else nec_up,
                           basis, b.h_nec, b.paper_bound, b.paper_theorem, eng.solves, None,
                           tuple(steps), f"no certificate: {why}", rtol, seconds,
                           graph_set=gs.name, h_hi_proved=min(nec_up, proved or math.inf),
                           h_hi_proved_basis="no-cqlf" if proved and proved < nec_up else "h_nec",
-                          no_cqlf_check=no_cqlf)
+                          no_cqlf_check=no_cqlf))
     h_lo = float_below(cert.h)
     if basis == "solver" and h_lo >= hi:  # the exact certificate refutes the solver's claim
         hi, basis = b.h_nec, "h_nec"
@@ -924,10 +944,43 @@ def max_certified_h(
         reason += (f". The bracket is wider than rtol = {rtol:g}: the search stopped after "
                    f"{eng.solves} solves (solver accuracy near the boundary, conditioning of "
                    "P, or budget)")
-    return MaxHResult(Verdict.CERTIFIED, h_lo, hi, basis, b.h_nec, b.paper_bound,
-                      b.paper_theorem, eng.solves, cert, tuple(steps), reason, rtol, seconds,
-                      graph_set=gs.name, h_hi_proved=h_proved, h_hi_proved_basis=proved_basis,
-                      no_cqlf_check=no_cqlf)
+    return finish(MaxHResult(Verdict.CERTIFIED, h_lo, hi, basis, b.h_nec, b.paper_bound,
+                             b.paper_theorem, eng.solves, cert, tuple(steps), reason, rtol,
+                             seconds, graph_set=gs.name, h_hi_proved=h_proved,
+                             h_hi_proved_basis=proved_basis, no_cqlf_check=no_cqlf))
+
+
+def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
+                        options: dict[str, Any]) -> MaxHResult:
+    """Add ``h_fals`` (a checked counterexample) to a max-h result."""
+    t1 = time.perf_counter()
+    top = r.h_hi_proved if r.h_hi_proved_basis == "h_nec" else h_nec_upper(gs)
+    if not (math.isfinite(top) and top > 0):
+        return r
+    hi = Fraction(top)
+    lo = Fraction(r.certificate.h) if r.certificate is not None else hi * Fraction(1, 10**6)
+    if lo >= hi:
+        lo = hi * (1 - Fraction(1, 10**12))
+    options.setdefault("max_length", 10)
+    if "norm" not in options and r.certificate is not None:
+        options["norm"] = r.certificate.P_orthonormal()
+    cex, runs = smallest_falsified_h(gs, lo, hi, **options)
+    secs = time.perf_counter() - t1
+    products = sum(x.products for x in runs)
+    if cex is None:
+        note = (f"; no counterexample found below h_nec ({len(runs)} searches, "
+                f"{products} cycles examined)")
+        return replace(r, reason=r.reason + note, falsify_searches=len(runs),
+                       falsify_products=products, falsify_seconds=secs,
+                       seconds=time.perf_counter() - t0)
+    h_fals = float_above(cex.h)
+    gap = (h_fals - r.h_lo) / h_fals
+    note = (f"; h_fals = {h_fals:.10g}: the cycle {cycle_str(cex.cycle)} does not converge "
+            f"there ({cex.evidence.method}), so the true limit lies in "
+            f"[{r.h_lo:.10g}, {h_fals:.10g}] (relative width {gap:.1e})")
+    return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=cex,
+                   falsify_searches=len(runs), falsify_products=products,
+                   falsify_seconds=secs, seconds=time.perf_counter() - t0)
 
 
 def max_decay_rate(

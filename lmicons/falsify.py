@@ -1,0 +1,564 @@
+"""Counterexample search: switching cycles that do not converge (upper end of the bracket).
+
+Where CQLF certification stops (directed switching sets), the true limit of ``h`` may lie
+anywhere between the certified ``h_lo`` and ``h_nec``. A *switching cycle* whose transition
+matrix has spectral radius ``>= 1`` on the disagreement subspace shows that consensus under
+arbitrary switching is false (repeat the cycle forever). This module searches for one.
+
+* :func:`find_growing_product` - the generic search over a finite set of matrices (a
+  Gripenberg-style branch and bound): products are built level by level, left-multiplying
+  one letter at a time, and a product is extended only while every one of its prefixes grows
+  faster than ``target`` in a chosen ellipsoidal norm. Every cycle with spectral radius
+  ``>= target`` of length ``<= max_length`` has a rotation that survives this pruning, so
+  the search is complete for those lengths unless a level had to be truncated; and when no
+  product survives, the finite set's joint spectral radius is ``<= target`` (Gripenberg's
+  bound, in floating point).
+* :func:`find_counterexample` - the search over the DT maps ``I - h Lbar_s`` and the CT
+  flows ``expm(-Lbar_s tau)`` of a graph set, each floating-point candidate checked
+  rigorously by :func:`lmicons.cycles.check_cycle` before it counts.
+* :func:`smallest_falsified_h` - bisection on ``h`` with the search: the smallest ``h`` at
+  which a checked counterexample was found.
+
+References
+----------
+G. Gripenberg, "Computing the joint spectral radius", Linear Algebra Appl. 234 (1996)
+43-60. R. Jungers, "The Joint Spectral Radius: Theory and Applications", Springer (2009).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from .certificate import Counterexample, FalsifyResult, Verdict
+from .cycles import check_cycle, cycle_str, transition_matrix
+from .errors import ArgumentError
+from .exact import round_up, to_level
+from .graphs import GraphSet
+from .subspace import orthonormal_reduced
+
+__all__ = ["GrowthSearch", "find_growing_product", "find_counterexample",
+           "smallest_falsified_h", "default_taus"]
+
+# a product is extended while every prefix grows at least this much per letter (relative
+# to target): a hair below 1 so floating-point ties are kept.
+_KEEP = 1.0 - 1e-9
+# norm="auto" solves the SDP for the pruning norm only up to this size (one solve costs ~2 s
+# at n = 30 and minutes beyond 50; the Euclidean norm is used above it)
+_SDP_NORM_MAX = 30
+
+
+@dataclass(frozen=True)
+class GrowthSearch:
+    """Result of :func:`find_growing_product` (floating point: a proposal, not a proof).
+
+    Attributes
+    ----------
+    words : tuple of tuple of int
+        Products whose spectral radius reached ``target`` (letter indices, first applied
+        first), best first; empty if none.
+    radii : tuple of float
+        Their spectral radii.
+    best_word : tuple of int
+        The product with the largest normalised growth ``rho^(1/length)`` seen.
+    best_growth : float
+        That growth: a lower bound of the joint spectral radius (up to rounding).
+    growth_upper : float or None
+        Gripenberg's upper bound of the joint spectral radius of the letters, valid when the
+        search was exhaustive (no level truncated); None otherwise.
+    products : int
+        Products examined.
+    levels : int
+        Lengths searched.
+    exhaustive : bool
+        No level was truncated to ``max_level``.
+    stopped : bool
+        The ``accept`` callback stopped the search.
+    seconds : float
+    """
+
+    words: tuple[tuple[int, ...], ...]
+    radii: tuple[float, ...]
+    best_word: tuple[int, ...]
+    best_growth: float
+    growth_upper: float | None
+    products: int
+    levels: int
+    exhaustive: bool
+    stopped: bool
+    seconds: float
+
+
+def _spectral_radii(T: np.ndarray) -> np.ndarray:
+    return np.max(np.abs(np.linalg.eigvals(T)), axis=1)
+
+
+def _norms(T: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(T, ord=2, axis=(1, 2))
+
+
+def find_growing_product(
+    matrices: Sequence[np.ndarray],
+    *,
+    max_length: int = 8,
+    target: float = 1.0,
+    norm_P: np.ndarray | None = None,
+    max_level: int = 20000,
+    max_candidates: int = 10,
+    accept: Callable[[list[tuple[int, ...]], list[float]], bool] | None = None,
+) -> GrowthSearch:
+    """Search products of ``matrices`` for one with spectral radius ``>= target``.
+
+    Parameters
+    ----------
+    matrices : sequence of numpy.ndarray
+        The letters, square and of one size.
+    max_length : int
+        Longest product searched (>= 1).
+    target : float
+        Spectral radius sought (> 0).
+    norm_P : numpy.ndarray, optional
+        Symmetric positive definite ``P``: prune in the norm ``||x||_P = sqrt(x^T P x)``
+        (a near-extremal norm, e.g. the best common quadratic Lyapunov function, prunes far
+        more than the Euclidean one). Default: Euclidean.
+    max_level : int
+        Products kept per level; beyond it the most growing ones are kept and the search is
+        no longer exhaustive.
+    max_candidates : int
+        Products reaching ``target`` reported per level.
+    accept : callable, optional
+        Called with each level's reaching products (best first) and their radii; returning
+        True stops the search (e.g. after one was checked rigorously).
+
+    Returns
+    -------
+    GrowthSearch
+
+    Raises
+    ------
+    ArgumentError
+        No matrices, shapes that differ or are not square, non-finite entries,
+        ``max_length < 1`` or ``target <= 0``.
+
+    Examples
+    --------
+    The classic pair with joint spectral radius the golden ratio (attained by their
+    product):
+
+    >>> A = np.array([[1.0, 1.0], [0.0, 1.0]]); B = A.T
+    >>> r = find_growing_product([0.62 * A, 0.62 * B], max_length=4)
+    >>> r.words[0], round(r.radii[0], 6)            # 0.62^2 * phi^2 = 1.00637...
+    ((0, 1), 1.006372)
+    >>> r = find_growing_product([0.6 * A, 0.6 * B], max_length=12)
+    >>> r.words, r.exhaustive, r.growth_upper <= 1.0
+    ((), True, True)
+
+    Notes
+    -----
+    Level ``j`` holds the products ``Pi = A_{i_j} ... A_{i_1}`` whose every prefix satisfies
+    ``||A_{i_l} ... A_{i_1}||^(1/l) > g (1 - 1e-9)`` with ``g = target`` for ``target <= 1``
+    and ``g = target^(1/max_length)`` above 1. If a cycle has ``rho >= target``, it grows
+    at least ``g`` per letter, so some rotation of it has every prefix of its periodic
+    extension above that level (otherwise cutting the infinite product greedily into pruned
+    pieces would make it decay), so it is found at its own length. If a level empties, every
+    infinite product decays at least like ``g^t``: the joint spectral radius is
+    ``<= g <= target`` (Gripenberg, 1996). Cost per level: ``O(B N k^3)`` for ``B`` kept
+    products and ``N`` letters (batched numpy eigenvalues and norms).
+    """
+    if not matrices:
+        raise ArgumentError("no matrices to search")
+    mats = [np.asarray(M, dtype=float) for M in matrices]
+    k = mats[0].shape[0] if mats[0].ndim == 2 else -1
+    for i, M in enumerate(mats):
+        if M.ndim != 2 or M.shape != (k, k):
+            raise ArgumentError(f"matrix {i}: shape {M.shape}, expected ({k}, {k})")
+        if not np.all(np.isfinite(M)):
+            raise ArgumentError(f"matrix {i}: has non-finite entries")
+    if int(max_length) < 1:
+        raise ArgumentError(f"max_length must be >= 1, got {max_length}")
+    if not (target > 0 and math.isfinite(target)):
+        raise ArgumentError(f"target must be a positive number, got {target}")
+    t0 = time.perf_counter()
+    letters = np.stack(mats)
+    if norm_P is not None:
+        R = np.linalg.cholesky(0.5 * (norm_P + norm_P.T)).T       # P = R^T R
+        letters = np.einsum("ij,njk,kl->nil", R, letters, np.linalg.inv(R))
+    N = len(mats)
+    # per-letter pruning level: a cycle of length l <= max_length with rho >= target grows
+    # at least target^(1/l) >= min(target, target^(1/max_length)) per letter
+    keep = min(target, target ** (1.0 / int(max_length))) * _KEEP
+
+    words = np.arange(N, dtype=np.int64)[:, None]
+    prods = letters.copy()
+    mu = _norms(prods)
+    products = 0
+    exhaustive = True
+    stopped = False
+    best_growth, best_word = -1.0, (0,)
+    found: list[tuple[float, tuple[int, ...]]] = []
+    length = 0
+    for length in range(1, int(max_length) + 1):
+        if length > 1:
+            # extend every survivor by every letter: new product = letter @ old
+            prods = np.einsum("aij,bjk->baik", letters, prods).reshape(-1, k, k)
+            words = np.concatenate([np.repeat(words, N, axis=0),
+                                    np.tile(np.arange(N), len(words))[:, None]], axis=1)
+            mu = np.minimum(np.repeat(mu, N), _norms(prods) ** (1.0 / length))
+        products += len(prods)
+        rho = _spectral_radii(prods) if k else np.zeros(len(prods))
+        growth = rho ** (1.0 / length)
+        j = int(np.argmax(growth))
+        if growth[j] > best_growth:
+            best_growth, best_word = float(growth[j]), tuple(int(v) for v in words[j])
+        hits = np.flatnonzero(rho >= target * (1 - 1e-12))
+        if len(hits):
+            order = hits[np.argsort(-rho[hits])][:max_candidates]
+            level_words = [tuple(int(v) for v in words[i]) for i in order]
+            level_radii = [float(rho[i]) for i in order]
+            found.extend(zip(level_radii, level_words, strict=True))
+            if accept is not None and accept(level_words, level_radii):
+                stopped = True
+                break
+        alive = mu > keep
+        prods, words, mu = prods[alive], words[alive], mu[alive]
+        if len(prods) > max_level:
+            top = np.argsort(-mu)[:max_level]
+            prods, words, mu = prods[top], words[top], mu[top]
+            exhaustive = False
+        if len(prods) == 0:
+            break
+        # normalise to avoid overflow in long products (the norms are already recorded)
+    upper: float | None = None
+    if exhaustive and not stopped:
+        upper = max(keep, float(np.max(mu)) if len(mu) else 0.0, best_growth)
+    found.sort(key=lambda rw: (len(rw[1]), -rw[0]))
+    return GrowthSearch(
+        words=tuple(w for _, w in found), radii=tuple(r for r, _ in found),
+        best_word=best_word, best_growth=best_growth, growth_upper=upper, products=products,
+        levels=length, exhaustive=exhaustive, stopped=stopped,
+        seconds=time.perf_counter() - t0)
+
+
+def default_taus(h: Fraction) -> tuple[Fraction, ...]:
+    """The CT durations searched by default: ``h/2`` and ``2h``.
+
+    Examples
+    --------
+    >>> default_taus(Fraction(1, 2))
+    (Fraction(1, 4), Fraction(1, 1))
+    """
+    return (h / 2, 2 * h)
+
+
+def _norm_matrix(gs: GraphSet, h: Fraction, norm: Any) -> tuple[np.ndarray | None, str]:
+    """The pruning norm: the least-violating CQLF at ``h`` (one SDP), I, or a given P."""
+    k = gs.n - 1
+    if isinstance(norm, np.ndarray) or (norm is not None and not isinstance(norm, str)):
+        P = np.asarray(norm, dtype=float)
+        if P.shape != (k, k):
+            raise ArgumentError(f"norm: P must be {k} x {k} (orthonormal basis), "
+                                f"got shape {P.shape}")
+        try:
+            np.linalg.cholesky(0.5 * (P + P.T))
+        except np.linalg.LinAlgError:
+            raise ArgumentError("norm: P must be symmetric positive definite") from None
+        return P, "given P"
+    if norm == "auto":
+        norm = "sdp" if k <= _SDP_NORM_MAX else "identity"
+    if norm in (None, "identity", "euclidean"):
+        return None, "Euclidean"
+    if norm != "sdp":
+        raise ArgumentError(f"norm must be 'auto', 'sdp', 'identity' or a matrix, got {norm!r}")
+    from .lmi import CQLFProblem  # noqa: PLC0415 - cvxpy is imported only when needed
+
+    try:
+        out = CQLFProblem(orthonormal_reduced(gs), ct=False, dt=True).solve(
+            h=float(h), max_calls=2, coarse=True)
+    except Exception:  # noqa: BLE001 - a failed solve only costs pruning power
+        return None, "Euclidean (the SDP for the norm failed)"
+    if out.P is None or not np.all(np.isfinite(out.P)):
+        return None, "Euclidean (the SDP for the norm gave no P)"
+    P = 0.5 * (out.P + out.P.T)
+    w = np.linalg.eigvalsh(P)
+    if w[0] <= 1e-10 * w[-1]:
+        return None, "Euclidean (the SDP's P is singular)"
+    return P, f"least-violating CQLF at h (SDP: {out.status})"
+
+
+def _letters(gs: GraphSet, h: Fraction, taus: Sequence[Fraction],
+             modes: str) -> tuple[list[tuple], list[np.ndarray]]:
+    lbars = orthonormal_reduced(gs)
+    k = gs.n - 1
+    steps: list[tuple] = []
+    mats: list[np.ndarray] = []
+    for g, Lb in zip(gs.graph_names, lbars, strict=True):
+        if "DT" in modes:
+            steps.append(("DT", g))
+            mats.append(np.eye(k) - float(h) * Lb)
+        if "CT" in modes:
+            for tau in taus:
+                steps.append(("CT", g, tau))
+                mats.append(scipy.linalg.expm(-float(tau) * Lb))
+    return steps, mats
+
+
+def find_counterexample(
+    gs: GraphSet,
+    h: object,
+    *,
+    max_length: int = 8,
+    taus: Sequence[object] | None = None,
+    modes: str = "CT+DT",
+    norm: Any = "auto",
+    max_level: int = 20000,
+    max_checks: int = 20,
+) -> FalsifyResult:
+    """Search for a switching cycle that does not converge at ``h``, and check it.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : rational-like
+        Sampling period (> 0), read exactly (``"0.4056"``, ``Fraction``, float by repr).
+    max_length : int
+        Longest cycle searched (number of steps).
+    taus : sequence of rational-like, optional
+        Durations of the CT flows ``expm(-Lbar_s tau)`` used as steps. Default
+        :func:`default_taus` (``h/2`` and ``2h``); ``()`` searches DT steps only.
+    modes : {"CT+DT", "DT", "CT"}
+        Which kinds of steps to use.
+    norm : "auto", "sdp", "identity" or array
+        Pruning norm (see :func:`find_growing_product`): ``"sdp"`` solves one SDP for the
+        CQLF that is violated least at ``h``; ``"auto"`` (default) does that for
+        ``n <= 31`` agents and uses the Euclidean norm above; a ``(n-1) x (n-1)`` positive
+        definite matrix (orthonormal basis, e.g. ``certificate.P_orthonormal()``) is used as
+        given.
+    max_level : int
+        Products kept per length (beyond it the search is not exhaustive).
+    max_checks : int
+        Rigorous checks allowed in total (each candidate is one).
+
+    Returns
+    -------
+    FalsifyResult
+        ``verdict`` DISPROVED with ``cycle`` and ``counterexample`` (re-checkable) when a
+        cycle was proved not to converge; INCONCLUSIVE otherwise, with the best cycle seen,
+        the search's statistics and, if floating point saw growth that could not be proved,
+        ``candidate``.
+
+    Raises
+    ------
+    ArgumentError
+        Bad ``h``, ``taus``, ``modes``, ``norm`` or ``max_length``.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> gs = lmicons.GraphSet.example("path-3")                  # h_nec = 2/3
+    >>> r = lmicons.find_counterexample(gs, "0.7")
+    >>> r.verdict.name, r.cycle, r.check.method
+    ('DISPROVED', (('DT', 'P3'),), 'arb root enclosure')
+    >>> lmicons.find_counterexample(gs, "0.6", norm="identity").verdict.name
+    'INCONCLUSIVE'
+
+    Notes
+    -----
+    Every DT map and every CT flow for ``tau`` in ``taus`` is a letter (``m (1 + |taus|)``
+    letters); the search is :func:`find_growing_product` with target 1. Its floating-point
+    candidates (best first, shortest first) go to :func:`lmicons.cycles.check_cycle`;
+    the first that passes is the counterexample. A cycle is a proof for its own ``h``
+    only: consensus may hold at smaller ``h``.
+    """
+    t0 = time.perf_counter()
+    hq = to_level(h, "h")
+    if int(max_length) < 1:
+        raise ArgumentError(f"max_length must be >= 1, got {max_length}")
+    modes_n = modes.upper().replace(" ", "")
+    if modes_n not in ("CT+DT", "DT+CT", "DT", "CT"):
+        raise ArgumentError(f"modes must be 'CT+DT', 'DT' or 'CT', got {modes!r}")
+    tq = default_taus(hq) if taus is None else tuple(
+        to_level(t, f"taus[{i}]") for i, t in enumerate(taus))
+    if modes_n == "CT" and not tq:
+        raise ArgumentError("modes='CT' needs at least one tau")
+    steps, mats = _letters(gs, hq, tq, modes_n)
+    P, norm_name = _norm_matrix(gs, hq, norm) if gs.n > 1 else (None, "Euclidean")
+
+    checks: list[Any] = []
+    proved: list[tuple[tuple, Any]] = []
+    unproved: list[tuple[tuple, Any]] = []
+
+    def accept(words: list[tuple[int, ...]], radii: list[float]) -> bool:
+        for w in words:
+            if len(checks) >= max_checks:
+                return True
+            cyc = tuple(steps[i] for i in w)
+            c = check_cycle(gs, hq, cyc)
+            checks.append(c)
+            if c.valid:
+                proved.append((cyc, c))
+                return True
+            unproved.append((cyc, c))
+        return False
+
+    search = find_growing_product(mats, max_length=max_length, norm_P=P,
+                                  max_level=max_level, accept=accept) if gs.n > 1 else None
+    seconds = time.perf_counter() - t0
+    common: dict[str, Any] = dict(
+        graph_set=gs.name, h=float(hq), h_exact=hq, max_length=int(max_length), taus=tq,
+        modes=modes_n, norm=norm_name,
+        products=0 if search is None else search.products,
+        checks=len(checks), exhaustive=bool(search is not None and search.exhaustive),
+        growth_lower=0.0 if search is None else search.best_growth,
+        growth_upper=None if search is None else search.growth_upper,
+        best_cycle=() if search is None else tuple(steps[i] for i in search.best_word),
+        seconds=seconds)
+    if proved:
+        cyc, c = proved[0]
+        cex = Counterexample(gs, hq, cyc, c)
+        return FalsifyResult(Verdict.DISPROVED,
+                             f"the cycle {cycle_str(cyc)} repeated forever does not converge: "
+                             f"{c.reason}", cycle=cyc, check=c, counterexample=cex, **common)
+    if unproved:
+        cyc, c = unproved[0]
+        reason = (f"floating point sees growth along {cycle_str(cyc)} "
+                  f"(rho ~ {c.rho:.10g}) but the rigorous check failed: {c.reason}; "
+                  f"reported as a candidate, not a disproof")
+        return FalsifyResult(Verdict.INCONCLUSIVE, reason, candidate=cyc, check=c, **common)
+    if search is None:
+        return FalsifyResult(Verdict.INCONCLUSIVE, "one agent: nothing to falsify", **common)
+    if search.exhaustive and search.growth_upper is not None and search.growth_upper < 1:
+        reason = (f"no cycle of up to {max_length} steps diverges; no product of these "
+                  f"{len(steps)} steps survived the pruning, so every switching among exactly "
+                  f"these steps converges (Gripenberg's bound, in floating point: joint "
+                  f"spectral radius <= {search.growth_upper:.10g} < 1); other CT durations "
+                  f"are not covered")
+    else:
+        why = "" if search.exhaustive else f" (levels truncated to {max_level} products)"
+        reason = (f"no cycle of up to {max_length} steps found that diverges{why}; best "
+                  f"growth per step {search.best_growth:.10g}")
+    return FalsifyResult(Verdict.INCONCLUSIVE, reason, **common)
+
+
+def _crossing(gs: GraphSet, cycle: tuple, lo: float, hi: float, iters: int = 60) -> float:
+    """Smallest-found ``h`` in ``[lo, hi]`` with ``rho(T(h)) >= 1`` along one cycle (float
+    bisection; ``rho(T(hi)) >= 1`` is assumed). CT durations are scaled with ``h`` when they
+    were chosen as multiples of ``h`` - here they are kept fixed."""
+    def rho(h: float) -> float:
+        return float(max(abs(np.linalg.eigvals(transition_matrix(gs, h, cycle)))))
+    if rho(lo) >= 1:
+        return lo
+    a, b = lo, hi
+    for _ in range(iters):
+        mid = 0.5 * (a + b)
+        if rho(mid) >= 1:
+            b = mid
+        else:
+            a = mid
+        if b - a <= 1e-12 * b:
+            break
+    return b
+
+
+def smallest_falsified_h(
+    gs: GraphSet,
+    lo: object,
+    hi: object,
+    *,
+    rtol: float = 1e-3,
+    max_searches: int = 12,
+    **search_options: Any,
+) -> tuple[Counterexample | None, list[FalsifyResult]]:
+    """Bisect on ``h`` with :func:`find_counterexample`: the smallest ``h`` in ``(lo, hi]``
+    at which a checked counterexample was found.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    lo : rational-like
+        Below it no search is made (e.g. the certified ``h_lo``, where none can exist).
+    hi : rational-like
+        First ``h`` searched (e.g. a rational just above ``h_nec``, where a single DT mode
+        diverges).
+    rtol : float
+        Stop when the unsearched gap ``(h_fals - h_searched) / h_fals`` is below it.
+    max_searches : int
+        Searches allowed.
+    **search_options
+        Passed to :func:`find_counterexample` (``max_length``, ``taus``, ``norm``, ...).
+        With default ``taus`` the CT durations follow each searched ``h`` and stay fixed
+        while a found cycle's own crossing is refined.
+
+    Returns
+    -------
+    (Counterexample or None, list of FalsifyResult)
+        The checked counterexample at the smallest ``h`` found (its ``h`` is ``h_fals``),
+        and every search made.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> gs = lmicons.GraphSet.example("path-3")                  # h_nec = 2/3
+    >>> cex, runs = smallest_falsified_h(gs, "0.6", "0.7", rtol=1e-6)
+    >>> abs(float(cex.h) - 2 / 3) < 1e-9, cex.check().valid
+    (True, True)
+
+    Notes
+    -----
+    After each found cycle its own crossing ``rho(T(h)) = 1`` is located by floating-point
+    bisection along ``h`` (cheap: one ``k x k`` product per step), rounded up to a short
+    rational and re-checked rigorously (with small upward steps if needed); the next search
+    is made halfway between the highest ``h`` searched without success and that crossing.
+    """
+    loq, hiq = to_level(lo, "lo"), to_level(hi, "hi")
+    if loq >= hiq:
+        raise ArgumentError(f"lo = {float(loq):.10g} must be below hi = {float(hiq):.10g}")
+    runs: list[FalsifyResult] = []
+    best: Counterexample | None = None
+    # single DT modes at hi need no search (and no SDP): one graph's map repeated
+    for g in gs.graph_names:
+        c = check_cycle(gs, hiq, [("DT", g)])
+        if c.valid:
+            best = Counterexample(gs, hiq, (("DT", g),), c)
+            break
+    searched_lo = loq
+    h = hiq if best is None else None
+    for _ in range(int(max_searches) + 1):
+        if h is None:
+            top = best.h if best is not None else hiq
+            if top <= searched_lo or (top - searched_lo) <= rtol * top:
+                break
+            h = round_up(float(searched_lo + top) / 2, 12)
+            if not searched_lo < h < top:
+                break
+        if len(runs) >= int(max_searches):
+            break
+        r = find_counterexample(gs, h, **search_options)
+        runs.append(r)
+        if r.counterexample is not None:
+            cex = _refine(gs, r.counterexample, searched_lo)
+            if best is None or cex.h < best.h:
+                best = cex
+        else:
+            searched_lo = max(searched_lo, h)
+        h = None
+    return best, runs
+
+
+def _refine(gs: GraphSet, cex: Counterexample, lo: Fraction) -> Counterexample:
+    """Move a found cycle down to its own crossing ``rho(T(h)) = 1`` (checked again)."""
+    cross = _crossing(gs, cex.cycle, float(lo), float(cex.h))
+    for bump in (1e-10, 1e-8, 1e-6):
+        hr = max(round_up(cross * (1 + bump), 12), lo)
+        if hr >= cex.h:
+            break
+        c = check_cycle(gs, hr, cex.cycle)
+        if c.valid:
+            return Counterexample(gs, hr, cex.cycle, c)
+    return cex
