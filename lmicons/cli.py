@@ -19,6 +19,7 @@ from .bounds import analytic_bounds
 from .certificate import SearchStep, Verdict, check, dumps, load_certificate
 from .decide import certify
 from .errors import LmiconsError, LmiconsWarning
+from .falsify import find_counterexample
 from .graphs import GraphSet, example_names, example_path
 from .search import max_certified_h, max_decay_rate
 
@@ -70,13 +71,15 @@ def _emit(args: argparse.Namespace, obj: Any, out: TextIO) -> None:
         out.write(str(obj) + "\n")
 
 
-def _save(args: argparse.Namespace, cert: Any, err: TextIO) -> None:
-    if getattr(args, "save", None):
+def _save(args: argparse.Namespace, cert: Any, err: TextIO, *, dest: str = "save",
+          what: str = "certificate") -> None:
+    target = getattr(args, dest, None)
+    if target:
         if cert is None:
-            err.write("lmicons: no certificate to save\n")
+            err.write(f"lmicons: no {what} to save\n")
         else:
-            path = cert.save(args.save)
-            err.write(f"lmicons: certificate written to {path}\n")
+            path = cert.save(target)
+            err.write(f"lmicons: {what} written to {path}\n")
 
 
 def _cmd_bounds(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
@@ -97,7 +100,8 @@ def _cmd_max_h(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     prog = _Progress(err, not args.quiet)
     try:
         r = max_certified_h(_graphs(args.graphs), rtol=args.rtol, max_solves=args.max_solves,
-                            progress=prog)
+                            progress=prog, falsify=not args.no_falsify,
+                            falsify_options={"max_length": args.max_length})
     finally:
         prog.done()
     _emit(args, r, out)
@@ -106,7 +110,67 @@ def _cmd_max_h(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         for s in r.trace:
             out.write(f"    {s}\n")
     _save(args, r.certificate, err)
+    _save(args, r.counterexample, err, dest="save_counterexample", what="counterexample")
     return EXIT[r.verdict]
+
+
+def _cmd_falsify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    taus = None if args.tau is None else [t for t in args.tau.split(",") if t.strip()]
+    r = find_counterexample(_graphs(args.graphs), args.h, max_length=args.max_length,
+                            taus=taus, modes=args.modes, norm=args.norm,
+                            max_level=args.max_level)
+    _emit(args, r, out)
+    _save(args, r.counterexample, err, what="counterexample")
+    return EXIT[r.verdict]
+
+
+def _cmd_simulate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from .simulate import Schedule, simulate  # noqa: PLC0415 - keeps 'lmicons --help' light
+
+    gs = _graphs(args.graphs)
+    if args.schedule is not None and args.random is not None:
+        raise LmiconsError("give either --schedule F or --random SEED, not both")
+    if args.schedule is not None:
+        sched = Schedule.load(args.schedule)
+    else:
+        sched = Schedule.random(gs, 0 if args.random is None else args.random,
+                                segments=args.segments, p_dt=args.p_dt)
+    x0 = None
+    if args.x0 is not None:
+        try:
+            x0 = [float(v) for v in args.x0.split(",") if v.strip()]
+        except ValueError:
+            raise LmiconsError(f"--x0 must be comma-separated numbers, got {args.x0!r}") from None
+    cert, note = None, ""
+    if args.certificate is not None:
+        cert = load_certificate(args.certificate)
+        if not hasattr(cert, "kappa"):
+            raise LmiconsError(f"{args.certificate}: a counterexample, not a certificate")
+        chk = cert.check()
+        if not chk.valid:
+            raise LmiconsError(f"{args.certificate}: the certificate does not check: "
+                               f"{chk.reason}")
+    elif not args.no_bound:
+        rate = max_decay_rate(gs, args.h)
+        cert = rate.certificate
+        if cert is None:
+            note = f"no certified decay bound at this h: {rate.reason}"
+    res = simulate(gs, args.h, sched, x0, certificate=cert, dt_duration=args.dt_duration)
+    if args.save_schedule:
+        sched.save(args.save_schedule)
+        err.write(f"lmicons: schedule written to {args.save_schedule}\n")
+    if args.plot:
+        from .plot import plot_simulation  # noqa: PLC0415 - matplotlib only when plotting
+
+        plot_simulation(res, path=args.plot)
+        err.write(f"lmicons: figure written to {args.plot}\n")
+    if args.json:
+        out.write(dumps(res.to_dict()))
+    else:
+        out.write(str(res) + "\n")
+        if note:
+            out.write(f"  {note}\n")
+    return 1 if res.bound_respected is False else 0
 
 
 def _cmd_rate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
@@ -164,7 +228,8 @@ def _cmd_examples(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``lmicons`` command.
 
-    Subcommands ``bounds``, ``certify``, ``max-h``, ``rate``, ``check`` and ``examples``; each
+    Subcommands ``bounds``, ``certify``, ``max-h``, ``falsify``, ``simulate``, ``rate``,
+    ``check`` and ``examples``; each
     sets ``func`` to its handler, which :func:`main` calls.
 
     Returns
@@ -213,8 +278,53 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--save", metavar="F", help="write the certificate at h_lo to F (JSON)")
     sp.add_argument("--trace", action="store_true", help="print the search trace")
     sp.add_argument("--quiet", action="store_true", help="no progress line")
+    sp.add_argument("--no-falsify", action="store_true",
+                    help="skip the counterexample search for h_fals")
+    sp.add_argument("--max-length", type=int, default=10,
+                    help="longest switching cycle searched for h_fals (10)")
+    sp.add_argument("--save-counterexample", metavar="F",
+                    help="write the counterexample at h_fals to F (JSON)")
     common(sp)
     sp.set_defaults(func=_cmd_max_h)
+
+    sp = sub.add_parser("falsify", help="search a switching cycle that does not converge at h")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", required=True, help="sampling period (exact decimal or p/q)")
+    sp.add_argument("--max-length", type=int, default=8, help="longest cycle searched (8)")
+    sp.add_argument("--tau", default=None, metavar="T1,T2",
+                    help="CT durations to use as steps (default h/2,2h; '' for DT only)")
+    sp.add_argument("--modes", default="CT+DT", choices=["CT+DT", "DT", "CT"],
+                    help="kinds of steps (CT+DT)")
+    sp.add_argument("--norm", default="auto", choices=["auto", "sdp", "identity"],
+                    help="pruning norm: least-violating CQLF at h (sdp), Euclidean (identity), "
+                         "or sdp up to n = 31 agents (auto)")
+    sp.add_argument("--max-level", type=int, default=20000,
+                    help="products kept per cycle length (20000)")
+    sp.add_argument("--save", metavar="F", help="write the counterexample to F (JSON)")
+    common(sp)
+    sp.set_defaults(func=_cmd_falsify)
+
+    sp = sub.add_parser("simulate", help="simulate a switching schedule (and plot it)")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", required=True, help="sampling period")
+    sp.add_argument("--schedule", metavar="F", help="schedule JSON file")
+    sp.add_argument("--random", type=int, metavar="SEED",
+                    help="seeded random schedule (the default, with seed 0)")
+    sp.add_argument("--segments", type=int, default=40, help="random schedule: draws (40)")
+    sp.add_argument("--p-dt", type=float, default=0.5,
+                    help="random schedule: probability of a DT draw (0.5)")
+    sp.add_argument("--x0", default=None, metavar="X1,X2,...",
+                    help="initial state (default 1, 2, ..., n)")
+    sp.add_argument("--dt-duration", type=float, default=1.0,
+                    help="time units per DT step (1, the paper's t = t_c + t_d)")
+    sp.add_argument("--certificate", metavar="CERT",
+                    help="draw V and the bound of this certificate (default: the best "
+                         "certified decay rate at h)")
+    sp.add_argument("--no-bound", action="store_true", help="no V panel (no certificate)")
+    sp.add_argument("--plot", metavar="OUT.png", help="write the figure there")
+    sp.add_argument("--save-schedule", metavar="F", help="write the schedule to F (JSON)")
+    common(sp)
+    sp.set_defaults(func=_cmd_simulate)
 
     sp = sub.add_parser("rate", help="best certified decay rates at h")
     sp.add_argument("graphs", metavar="GRAPHS")
@@ -226,7 +336,7 @@ def build_parser() -> argparse.ArgumentParser:
     common(sp)
     sp.set_defaults(func=_cmd_rate)
 
-    sp = sub.add_parser("check", help="re-prove a certificate file exactly (no solver)")
+    sp = sub.add_parser("check", help="re-prove a certificate or counterexample file exactly")
     sp.add_argument("certificate", metavar="CERT")
     common(sp)
     sp.set_defaults(func=_cmd_check)

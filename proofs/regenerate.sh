@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate every certificate in proofs/ (run from the repository root after `pip install -e .`).
+# Regenerate every certificate (and the counterexample) in proofs/ (run from the repository root after `pip install -e .`).
 # Each command is also listed in proofs/README.md next to the claim it proves.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,5 +10,6 @@ lmicons certify paper-example-2 --h 0.01   --save proofs/paper-example-2-h0.01.j
 lmicons max-h   paper-example-2 --quiet    --save proofs/paper-example-2-max-h.json
 lmicons rate    paper-example-2 --h 0.01   --quiet --save proofs/paper-example-2-rate-h0.01.json
 lmicons rate    path-3          --h 0.6    --quiet --save proofs/path-3-rate-h0.6.json
-lmicons max-h   directed-switching-pair --quiet --save proofs/directed-switching-pair-max-h.json
+lmicons max-h   directed-switching-pair --quiet --save proofs/directed-switching-pair-max-h.json \
+                --save-counterexample proofs/directed-switching-pair-counterexample.json
 for f in proofs/*.json; do lmicons check "$f" > /dev/null && echo "valid: $f"; done

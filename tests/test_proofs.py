@@ -15,7 +15,7 @@ FILES = sorted(PROOFS.glob("*.json"))
 
 
 def test_proofs_directory_is_complete():
-    """The eight certificates listed in proofs/README.md are all present."""
+    """The certificates (and the counterexample) listed in proofs/README.md are present."""
     names = {p.name for p in FILES}
     readme = (PROOFS / "README.md").read_text()
     for name in names:
@@ -28,7 +28,34 @@ def test_certificate_file_is_valid(path):
     """Each file passes the exact check (no solver involved)."""
     result = lmicons.check(path)
     assert result.valid, result.reason
-    assert all(c.positive_definite for c in result.checks)
+    if isinstance(lmicons.load_certificate(path), lmicons.Certificate):
+        assert all(c.positive_definite for c in result.checks)
+
+
+def test_directed_pair_bracket():
+    """The certificate and the counterexample of directed-switching-pair bracket the true
+    limit: h_lo < h_fals < h_nec; numpy sees the cycle's spectral radius >= 1 at h_fals and
+    < 1 for each DT mode alone; and certify() never says CERTIFIED at h_fals."""
+    cert = _cert("directed-switching-pair-max-h.json")
+    cex = lmicons.load_certificate(PROOFS / "directed-switching-pair-counterexample.json")
+    assert isinstance(cex, lmicons.Counterexample)
+    gs = cex.graph_set
+    h = float(cex.h)
+    n = gs.n
+    maps = {g: np.eye(n) - h * L for g, L in zip(gs.graph_names, gs.laplacians, strict=True)}
+    T = np.eye(n)
+    for step in cex.cycle:
+        assert step[0] == "DT"
+        T = maps[step[1]] @ T
+    # drop the consensus eigenvalue 1 (eigenvector 1) by projecting out the all-ones direction
+    Q = np.linalg.svd(np.ones((1, n)))[2][1:]
+    rho = max(abs(np.linalg.eigvals(Q @ T @ Q.T)))
+    assert rho >= 1 - 1e-12
+    for M in maps.values():
+        assert max(abs(np.linalg.eigvals(Q @ M @ Q.T))) < 1
+    assert {s[1] for s in cex.cycle} == set(gs.graph_names)
+    assert float(cert.h) < h < lmicons.analytic_bounds(gs).h_nec
+    assert lmicons.certify(gs, cex.h).verdict is not lmicons.Verdict.CERTIFIED
 
 
 def _cert(name):
