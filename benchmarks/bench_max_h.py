@@ -153,7 +153,7 @@ def main() -> None:
     for family, n, m in cases:
         gs = instance(family, n, m, args.seed)
         t0 = time.perf_counter()
-        r = lmicons.max_certified_h(gs, rtol=RTOL)
+        r = lmicons.max_certified_h(gs, rtol=RTOL, falsify=False)  # the CQLF search only
         ours = time.perf_counter() - t0
         assert r.certificate is not None and r.certificate.check().valid
         row = {"family": family, "n": n, "m": m, "seed": args.seed,
