@@ -4,13 +4,15 @@ For seeded directed switching sets with n = 10 agents and m = 3 graphs (the ``di
 ``permuted`` families of ``bench_max_h.py``, where the CQLF limit h_lo is interior):
 
 * **bracket** - ``max_certified_h`` gives ``h_lo``; ``smallest_falsified_h`` (cycles of up to
-  10 steps, pruning norm = the certificate's P) gives ``h_fals``; reported: searches, cycles
+  16 steps, pruning norm = the certificate's P) gives ``h_fals``; reported: searches, cycles
   examined, seconds, and the bracket ``[h_lo, h_fals]`` around the true limit.
-* **one search** - at ``h_mid = (h_lo + h_fals) / 2`` and at ``h_fals`` itself, with cycles of
-  up to ``--length`` steps (default 6): lmicons' pruned search (``find_counterexample``)
-  against the baseline measured in the same run, brute-force enumeration of every product of
-  the same letters up to the same length (batched numpy eigenvalues, no pruning). Both must
-  agree on whether a diverging cycle exists; the ratios are products and seconds.
+* **one search** - with cycles of up to ``--length`` steps (default 6, where enumeration is
+  still feasible): lmicons' pruned search (``find_counterexample``) against the baseline
+  measured in the same run, brute-force enumeration of every product of the same letters up
+  to the same length (batched numpy eigenvalues, no pruning), at two h: ``h_fals_6``, the
+  bracket's upper end when only cycles of up to that length are searched (so a diverging
+  short cycle exists there), and ``h_mid = (h_lo + h_fals_6) / 2``. Both must agree on
+  whether a diverging cycle exists; the ratios are products and seconds.
 
 Usage::
 
@@ -89,7 +91,7 @@ def main() -> None:
             P = r.certificate.P_orthonormal()
             t0 = time.perf_counter()
             cex, runs = lmicons.smallest_falsified_h(
-                gs, r.certificate.h, Fraction(h_nec_upper(gs)), max_length=10, norm=P)
+                gs, r.certificate.h, Fraction(h_nec_upper(gs)), max_length=16, norm=P)
             secs = time.perf_counter() - t0
             row = {"family": family, "n": 10, "m": 3, "seed": seed, "h_nec": r.h_nec,
                    "h_lo": r.h_lo, "h_fals": None if cex is None else float(cex.h),
@@ -97,9 +99,13 @@ def main() -> None:
                    "searches": len(runs), "products": sum(x.products for x in runs),
                    "seconds": secs}
             if cex is not None and r.h_lo < float(cex.h) * (1 - 1e-6):
-                mid = round_up((r.h_lo + float(cex.h)) / 2, 10)
+                short, _ = lmicons.smallest_falsified_h(
+                    gs, r.certificate.h, Fraction(h_nec_upper(gs)), max_length=args.length,
+                    norm=P)
+                row["h_fals_short"] = float(short.h)
+                mid = round_up((r.h_lo + float(short.h)) / 2, 10)
                 row["at_mid"] = one_search(gs, mid, args.length, P)
-                row["at_h_fals"] = one_search(gs, cex.h, args.length, P)
+                row["at_h_fals"] = one_search(gs, short.h, args.length, P)
             rows.append(row)
             print(json.dumps(row), flush=True)
     out = Path(args.out)
@@ -115,7 +121,7 @@ def main() -> None:
 def table(rows: list[dict], length: int) -> str:
     lines = ["| family | seed | h_lo / h_nec | h_fals / h_nec | bracket width | searches | "
              "cycles examined | seconds | one search at h_mid: cycles, s (brute force) | "
-             "at h_fals | time ratio mid / h_fals | agree |",
+             "at h_fals_6 | time ratio mid / h_fals_6 | agree |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         hf = r["h_fals"]

@@ -280,8 +280,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true", help="no progress line")
     sp.add_argument("--no-falsify", action="store_true",
                     help="skip the counterexample search for h_fals")
-    sp.add_argument("--max-length", type=int, default=10,
-                    help="longest switching cycle searched for h_fals (10)")
+    sp.add_argument("--max-length", type=int, default=16,
+                    help="longest switching cycle searched for h_fals (16)")
     sp.add_argument("--save-counterexample", metavar="F",
                     help="write the counterexample at h_fals to F (JSON)")
     common(sp)

@@ -839,7 +839,7 @@ def max_certified_h(
         ``h_lo`` reaches ``h_nec`` this is one rigorous single-mode check (no search).
     falsify_options : mapping, optional
         Passed to :func:`lmicons.falsify.smallest_falsified_h` (``rtol`` default 1e-3,
-        ``max_searches`` 12, and the search's ``max_length`` default 10, ``taus``, ...). The
+        ``max_searches`` 12, and the search's ``max_length`` default 16, ``taus``, ...). The
         pruning norm defaults to the certificate's ``P``.
 
     Returns
@@ -961,7 +961,7 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
     lo = Fraction(r.certificate.h) if r.certificate is not None else hi * Fraction(1, 10**6)
     if lo >= hi:
         lo = hi * (1 - Fraction(1, 10**12))
-    options.setdefault("max_length", 10)
+    options.setdefault("max_length", 16)
     if "norm" not in options and r.certificate is not None:
         options["norm"] = r.certificate.P_orthonormal()
     cex, runs = smallest_falsified_h(gs, lo, hi, **options)

@@ -328,3 +328,93 @@ def test_module_main_is_the_cli():
                           capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 2
     assert "nope" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# ---------------------------------------------------------------------------- falsify / simulate
+def test_falsify_above_h_nec_exits_1_with_the_single_mode():
+    """Above h_nec = 2/3 the counterexample is the DT mode itself (exit 1, DISPROVED)."""
+    code, data, _ = run_json("falsify", "path-3", "--h", "0.7")
+    assert code == 1
+    assert data["verdict"] == "DISPROVED"
+    assert data["cycle"] == [["DT", "P3"]]
+    assert data["check"]["valid"] is True
+    assert data["counterexample"]["format"] == "lmicons-counterexample/1"
+
+
+def test_falsify_certified_set_is_inconclusive_exit_3():
+    """At a certified h no cycle can diverge: exit 3 and the search's statistics."""
+    code, out, _ = run("falsify", "directed-switching-pair", "--h", "0.7")
+    assert code == 3
+    assert out.startswith("INCONCLUSIVE: counterexample search for directed-switching-pair")
+    assert "cycles examined" in out
+    assert lmicons.certify(lmicons.GraphSet.example("directed-switching-pair"),
+                           "0.7").verdict is lmicons.Verdict.CERTIFIED
+
+
+def test_falsify_save_then_check_and_tamper(tmp_path):
+    """A saved counterexample re-checks (exit 0); moving h below the bracket breaks it
+    (exit 1, INVALID/NOT PROVED)."""
+    path = tmp_path / "cex.json"
+    code, _, err = run("falsify", "directed-switching-pair", "--h", "0.81", "--save", str(path))
+    assert code == 1 and "counterexample written" in err
+    code, out, _ = run("check", str(path))
+    assert code == 0 and out.startswith("PROVED")
+    data = json.loads(path.read_text())
+    data["h"] = "7/10"
+    path.write_text(json.dumps(data))
+    code, out, _ = run("check", str(path))
+    assert code == 1 and out.startswith("NOT PROVED")
+
+
+def test_falsify_dt_only_and_bad_tau():
+    code, data, _ = run_json("falsify", "directed-switching-pair", "--h", "0.81", "--tau", "")
+    assert code == 1 and data["taus"] == [] and all(s[0] == "DT" for s in data["cycle"])
+    code, _, err = run("falsify", "path-3", "--h", "0.5", "--tau", "-1")
+    assert code == 2 and "taus[0]" in err
+
+
+def test_max_h_reports_h_fals_and_saves_the_counterexample(tmp_path):
+    """The max-h table shows h_fals; --json carries it exactly; --no-falsify drops it."""
+    path = tmp_path / "cex.json"
+    code, out, _ = run("max-h", "directed-switching-pair", "--quiet",
+                       "--save-counterexample", str(path))
+    assert code == 0
+    assert "h_fals (disproved)" in out and "true limit in" in out
+    assert lmicons.check(path).valid
+    code, data, _ = run_json("max-h", "directed-switching-pair", "--quiet")
+    assert data["h_lo"] < data["h_fals"] < data["h_nec"]
+    assert data["h_fals_exact"] == data["counterexample"]["h"]
+    code, data, _ = run_json("max-h", "directed-switching-pair", "--quiet", "--no-falsify")
+    assert data["h_fals"] is None and data["counterexample"] is None
+
+
+def test_simulate_random_schedule_plot_and_json(tmp_path):
+    """simulate writes the figure and the schedule; the run respects the certified bound;
+    the saved schedule reproduces the same run."""
+    fig, sched = tmp_path / "run.png", tmp_path / "s.json"
+    code, out, err = run("simulate", "paper-example-2", "--h", "0.01", "--random", "4",
+                         "--segments", "8", "--plot", str(fig), "--save-schedule", str(sched))
+    assert code == 0, err
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "respected" in out
+    code, a, _ = run_json("simulate", "paper-example-2", "--h", "0.01", "--random", "4",
+                          "--segments", "8")
+    code2, b, _ = run_json("simulate", "paper-example-2", "--h", "0.01", "--schedule",
+                           str(sched))
+    assert code == code2 == 0
+    assert a["segment_states"] == b["segment_states"]
+
+
+def test_simulate_x0_and_errors(tmp_path):
+    code, data, _ = run_json("simulate", "path-3", "--h", "0.5", "--x0", "0,0,3",
+                             "--segments", "3", "--no-bound")
+    assert code == 0
+    assert [row[0] for row in data["states"]] == [0.0, 0.0, 3.0]
+    assert data.get("V") is None
+    code, _, err = run("simulate", "path-3", "--h", "0.5", "--x0", "1,2")
+    assert code == 2 and "error" in err
+    code, _, err = run("simulate", "path-3", "--h", "0.5", "--x0", "a,b,c")
+    assert code == 2 and "--x0" in err
+    code, _, err = run("simulate", "path-3", "--h", "0.5", "--schedule", str(tmp_path / "no"),
+                       "--random", "1")
+    assert code == 2 and "not both" in err
