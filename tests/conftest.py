@@ -45,6 +45,7 @@ EXAMPLES = (
     "paper-example-2",
     "path-3",
     "star-5",
+    "switching-chains-3",
     "two-leaders",
 )
 
