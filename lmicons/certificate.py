@@ -29,7 +29,7 @@ import numpy as np
 
 from .cycles import CycleCheck, check_cycle, cycle_str, parse_cycle
 from .errors import ArgumentError, CertificateError, GraphSetError
-from .exact import arb_lower, float_below, fraction_str
+from .exact import arb_lower, decimal_str, float_below, fraction_str
 from .graphs import GraphSet
 from .subspace import rational_to_orth
 from .verify import CheckResult, verify_lmis
@@ -683,19 +683,25 @@ class MaxHResult:
                  "no-cqlf": "no CQLF, proved (dual certificate)", "none": "no h > 0 works"}
         basis = names.get(self.h_hi_basis, self.h_hi_basis)
         lines = [f"{self.verdict.name}: largest certified h for {self.graph_set}", ""]
-        lines.append(f"  h_lo (certified, exact)   {self.h_lo:.10g}"
+        # printed lower ends are rounded down and upper ends up: the printed bracket
+        # always contains the proved one
+        lo = decimal_str(self.certificate.h if self.certificate is not None else self.h_lo,
+                         up=False)
+        lines.append(f"  h_lo (certified, exact)   {lo}"
                      + ("" if self.certificate is None else
                         f"   = {fraction_str(self.certificate.h)}"))
-        lines.append(f"  h_hi                      {self.h_hi:.10g}   [{basis}]")
+        hi = decimal_str(self.h_hi, up=True) if math.isfinite(self.h_hi) else "inf"
+        lines.append(f"  h_hi                      {hi}   [{basis}]")
         if self.h_hi_basis == "solver" and math.isfinite(self.h_hi_proved):
-            lines.append(f"  h_hi, proved              {self.h_hi_proved:.10g}   "
-                         f"[{names.get(self.h_hi_proved_basis, self.h_hi_proved_basis)}]")
+            lines.append(f"  h_hi, proved              {decimal_str(self.h_hi_proved, up=True)}"
+                         f"   [{names.get(self.h_hi_proved_basis, self.h_hi_proved_basis)}]")
         lines.append(f"  relative gap              {self.gap:.2e}")
         if self.counterexample is not None:
             cyc = cycle_str(self.counterexample.cycle)
             cyc = cyc if len(cyc) <= 60 else cyc[:57] + "..."
-            lines.append(f"  h_fals (disproved)        {self.h_fals:.10g}   [{cyc}]")
-            lines.append(f"  true limit in             [{self.h_lo:.10g}, {self.h_fals:.10g}]"
+            fals = decimal_str(self.counterexample.h, up=True)
+            lines.append(f"  h_fals (disproved)        {fals}   [{cyc}]")
+            lines.append(f"  true limit in             [{lo}, {fals}]"
                          f"   (relative width {self.falsified_gap:.2e})")
         elif self.falsify_searches:
             lines.append(f"  h_fals                    none found ({self.falsify_searches} "
@@ -887,18 +893,30 @@ class Counterexample:
         if data.get("format") != COUNTEREXAMPLE_FORMAT:
             raise CertificateError(f"{source}: unknown format {data.get('format')!r} "
                                    f"(expected {COUNTEREXAMPLE_FORMAT!r})")
+        raw_h = data["h"]
+        if isinstance(raw_h, bool) or not isinstance(raw_h, (str, int)):
+            raise CertificateError(f"{source}: h must be an exact rational string such as "
+                                   f"\"1013/2500\", got {raw_h!r}")
         try:
-            gs = GraphSet.from_dict(data["graph_set"], source=f"{source}: graph_set")
-            h = Fraction(str(data["h"]).strip())
-            if h <= 0:
-                raise CertificateError(f"{source}: h must be > 0")
+            h = Fraction(str(raw_h).strip())
+        except (ValueError, ZeroDivisionError):
+            raise CertificateError(f"{source}: h = {raw_h!r} is not a rational") from None
+        if h <= 0:
+            raise CertificateError(f"{source}: h must be > 0, got {raw_h!r}")
+        if not isinstance(data["cycle"], list):
+            raise CertificateError(f"{source}: cycle must be a list of steps such as "
+                                   f"[\"DT\", \"G1\"], got {data['cycle']!r}")
+        try:
+            gs = GraphSet.from_dict(data["graph_set"], source="graph_set")
+        except GraphSetError as exc:
+            raise CertificateError(f"{source}: {exc}") from None
+        try:
             cycle = parse_cycle(gs, [tuple(s) if isinstance(s, list) else s
                                      for s in data["cycle"]])
-        except (GraphSetError, ArgumentError) as exc:
+            evidence = check_cycle(gs, h, cycle)
+        except ArgumentError as exc:
             raise CertificateError(f"{source}: {exc}") from None
-        except (ValueError, ZeroDivisionError, TypeError):
-            raise CertificateError(f"{source}: h = {data['h']!r} is not a rational") from None
-        return cls(gs, h, cycle, check_cycle(gs, h, cycle))
+        return cls(gs, h, cycle, evidence)
 
     def __str__(self) -> str:
         return (f"Counterexample for {self.graph_set.name!r} at h = {fraction_str(self.h)}: "

@@ -16,7 +16,7 @@ from typing import Any, TextIO
 
 from . import __version__
 from .bounds import analytic_bounds
-from .certificate import SearchStep, Verdict, check, dumps, load_certificate
+from .certificate import Counterexample, SearchStep, Verdict, check, dumps, load_certificate
 from .decide import certify
 from .errors import LmiconsError, LmiconsWarning
 from .falsify import find_counterexample
@@ -25,6 +25,17 @@ from .search import max_certified_h, max_decay_rate
 
 EXIT = {Verdict.CERTIFIED: 0, Verdict.DISPROVED: 1, Verdict.INCONCLUSIVE: 3}
 USAGE_ERROR = 2
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
 
 
 def _graphs(spec: str) -> GraphSet:
@@ -162,7 +173,10 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.plot:
         from .plot import plot_simulation  # noqa: PLC0415 - matplotlib only when plotting
 
-        plot_simulation(res, path=args.plot)
+        try:
+            plot_simulation(res, path=args.plot)
+        except ValueError as exc:  # matplotlib: unknown file format
+            raise LmiconsError(f"--plot {args.plot}: {exc}") from None
         err.write(f"lmicons: figure written to {args.plot}\n")
     if args.json:
         out.write(dumps(res.to_dict()))
@@ -195,7 +209,8 @@ def _cmd_check(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         else:
             out.write(f"INVALID: {exc}\n")
         return 1
-    res = cert.check()
+    # a counterexample was already re-proved while loading (its evidence is recomputed)
+    res = cert.evidence if isinstance(cert, Counterexample) else cert.check()
     if args.json:
         d = res.to_dict()
         d["claim"] = cert.claim
@@ -280,7 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true", help="no progress line")
     sp.add_argument("--no-falsify", action="store_true",
                     help="skip the counterexample search for h_fals")
-    sp.add_argument("--max-length", type=int, default=16,
+    sp.add_argument("--max-length", type=_positive_int, default=16,
                     help="longest switching cycle searched for h_fals (16)")
     sp.add_argument("--save-counterexample", metavar="F",
                     help="write the counterexample at h_fals to F (JSON)")
@@ -290,7 +305,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("falsify", help="search a switching cycle that does not converge at h")
     sp.add_argument("graphs", metavar="GRAPHS")
     sp.add_argument("--h", required=True, help="sampling period (exact decimal or p/q)")
-    sp.add_argument("--max-length", type=int, default=8, help="longest cycle searched (8)")
+    sp.add_argument("--max-length", type=_positive_int, default=8,
+                    help="longest cycle searched (8)")
     sp.add_argument("--tau", default=None, metavar="T1,T2",
                     help="CT durations to use as steps (default h/2,2h; '' for DT only)")
     sp.add_argument("--modes", default="CT+DT", choices=["CT+DT", "DT", "CT"],
@@ -298,7 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--norm", default="auto", choices=["auto", "sdp", "identity"],
                     help="pruning norm: least-violating CQLF at h (sdp), Euclidean (identity), "
                          "or sdp up to n = 31 agents (auto)")
-    sp.add_argument("--max-level", type=int, default=20000,
+    sp.add_argument("--max-level", type=_positive_int, default=20000,
                     help="products kept per cycle length (20000)")
     sp.add_argument("--save", metavar="F", help="write the counterexample to F (JSON)")
     common(sp)
@@ -310,7 +326,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--schedule", metavar="F", help="schedule JSON file")
     sp.add_argument("--random", type=int, metavar="SEED",
                     help="seeded random schedule (the default, with seed 0)")
-    sp.add_argument("--segments", type=int, default=40, help="random schedule: draws (40)")
+    sp.add_argument("--segments", type=_positive_int, default=40,
+                    help="random schedule: draws (40)")
     sp.add_argument("--p-dt", type=float, default=0.5,
                     help="random schedule: probability of a DT draw (0.5)")
     sp.add_argument("--x0", default=None, metavar="X1,X2,...",

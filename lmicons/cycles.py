@@ -24,6 +24,8 @@ A cycle that only floating point says is unstable is *not* a disproof.
 
 from __future__ import annotations
 
+import math
+import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -44,6 +46,10 @@ __all__ = ["Step", "parse_cycle", "cycle_str", "transition_matrix", "CycleCheck"
            "check_cycle"]
 
 Step = tuple  # ("DT", graph) or ("CT", graph, tau: Fraction)
+
+# CT steps with tau * ||Lrat||_inf above this are not checked (the ball exponential's
+# scaling-and-squaring cost grows with the norm; such a flow is numerically the projection)
+_MAX_CT_NORM = 1e4
 
 
 def parse_cycle(gs: GraphSet, cycle: Iterable[Any]) -> tuple[Step, ...]:
@@ -154,8 +160,8 @@ class CycleCheck:
     rho : float
         The floating-point spectral radius, for reading.
     method : str
-        ``"Schur-Cohn (exact)"``, ``"arb eigenvalue enclosure"``, ``"arb trace bound"`` or
-        ``"none"``.
+        ``"Schur-Cohn (exact)"``, ``"arb root enclosure"`` (one graph's DT map repeated),
+        ``"arb eigenvalue enclosure"``, ``"arb trace bound"`` or ``"none"``.
     seconds : float
 
     Examples
@@ -238,20 +244,45 @@ def _single_graph_dt(gs: GraphSet, h: Fraction, graph: str) -> tuple[bool, Fract
     return None if undecided else (False, Fraction(0))
 
 
+def _float_radius(gs: GraphSet, h: Fraction, steps: Sequence[Step]) -> float:
+    """Floating-point spectral radius, for reading only (nan when floats overflow)."""
+    with np.errstate(all="ignore"):
+        try:
+            T = transition_matrix(gs, h, steps)
+            if not np.all(np.isfinite(T)):
+                return math.nan
+            return float(max(abs(np.linalg.eigvals(T)))) if T.size else 0.0
+        except (np.linalg.LinAlgError, ValueError, OverflowError):
+            return math.nan
+
+
+def _lower_float(x: Fraction) -> float:
+    """``float_below`` that saturates at the largest float (still a valid lower bound)."""
+    try:
+        return float_below(x)
+    except OverflowError:
+        return sys.float_info.max
+
+
 def _abs_lower(z: flint.acb) -> Fraction:
     return arb_lower(abs(z))
 
 
 def _prove_growth(T: flint.arb_mat, k: int) -> tuple[Fraction | None, str]:
     """A rigorous lower bound ``> 1`` of ``rho(T)`` for a ball matrix, or (None, why)."""
-    try:
-        eigs = flint.acb_mat(T).eig()
-    except ValueError:
-        eigs = []
-    if eigs:
-        lo = max(_abs_lower(z) for z in eigs)
-        if lo > 1:
-            return lo, "arb eigenvalue enclosure"
+    A = flint.acb_mat(T)
+    for multiple in (False, True):
+        # isolating enclosures (each ball holds one eigenvalue), then, for repeated
+        # eigenvalues, cluster enclosures (each ball holds at least one)
+        try:
+            eigs = A.eig(multiple=multiple)
+        except ValueError:
+            continue
+        finite = [z for z in eigs if z.is_finite()]
+        if finite:
+            lo = max(_abs_lower(z) for z in finite)
+            if lo > 1:
+                return lo, "arb eigenvalue enclosure"
     # trace bound: |tr T^p| <= (n-1) rho^p, so |tr T^p| > n-1 proves rho > 1
     P = T
     p = 1
@@ -311,7 +342,7 @@ def check_cycle(gs: GraphSet, h: object, cycle: Iterable[Any], *, prec: int = 12
     hq = _to_level(h, "h")
     steps = parse_cycle(gs, cycle)
     k = gs.n - 1
-    rho = float(max(abs(np.linalg.eigvals(transition_matrix(gs, hq, steps)))))
+    rho = _float_radius(gs, hq, steps)
     if k == 0:
         return CycleCheck(False, "one agent: nothing to disagree about", 0.0, 0.0, "none",
                           time.perf_counter() - t0)
@@ -325,7 +356,7 @@ def check_cycle(gs: GraphSet, h: object, cycle: Iterable[Any], *, prec: int = 12
             if valid:
                 return CycleCheck(True, f"rigorous: some eigenvalue lambda of Lrat_{steps[0][1]}"
                                   f" has |1 - h lambda| >= 1, so rho(T) >= 1 (rho(T) ~ "
-                                  f"{rho:.10g})", float_below(lo ** p), rho,
+                                  f"{rho:.10g})", _lower_float(lo ** p), rho,
                                   "arb root enclosure", time.perf_counter() - t0)
             return CycleCheck(False, f"rigorous: every eigenvalue lambda of Lrat_{steps[0][1]} "
                               f"has |1 - h lambda| < 1 (rho(T) ~ {rho:.10g}); this cycle "
@@ -338,11 +369,23 @@ def check_cycle(gs: GraphSet, h: object, cycle: Iterable[Any], *, prec: int = 12
             return CycleCheck(False, f"exact: every eigenvalue of T has modulus < 1 "
                               f"(rho(T) ~ {rho:.10g}); this cycle converges",
                               0.0, rho, "Schur-Cohn (exact)", time.perf_counter() - t0)
-        lo = max((_abs_lower(z) for z in root_enclosures(p)), default=Fraction(0))
+        lo = _lower_float(max((_abs_lower(z) for z in root_enclosures(p)),
+                              default=Fraction(0)))
         return CycleCheck(True, f"exact: T has an eigenvalue of modulus >= 1 (rho(T) ~ "
-                          f"{rho:.10g}, rigorous lower bound {float_below(max(lo, 0)):.10g})",
-                          float_below(max(lo, Fraction(0))), rho, "Schur-Cohn (exact)",
-                          time.perf_counter() - t0)
+                          f"{rho:.10g}, rigorous lower bound {lo:.10g})", max(lo, 0.0), rho,
+                          "Schur-Cohn (exact)", time.perf_counter() - t0)
+    lrats = rational_reduced(gs)
+    index = {g: i for i, g in enumerate(gs.graph_names)}
+    for s in steps:
+        if s[0] == "CT":
+            Lr = lrats[index[s[1]]]
+            norm = max(sum(abs(Fraction(int(v.p), int(v.q))) for v in row)
+                       for row in Lr.tolist())
+            if s[2] * norm > _MAX_CT_NORM:
+                return CycleCheck(False, f"a CT step ({s[1]}, tau = {float(s[2]):.6g}) is "
+                                  f"too long for the ball-arithmetic exponential "
+                                  f"(tau ||Lrat||_inf > {_MAX_CT_NORM:g}); not checked",
+                                  0.0, rho, "none", time.perf_counter() - t0)
     with flint.ctx.workprec(prec):
         T = _ball_transition(gs, hq, steps)
         lo, method = _prove_growth(T, k)
@@ -351,4 +394,4 @@ def check_cycle(gs: GraphSet, h: object, cycle: Iterable[Any], *, prec: int = 12
         return CycleCheck(False, f"{method} (rho(T) ~ {rho:.10g})", 0.0, rho,
                           "none", secs)
     return CycleCheck(True, f"rho(T) > 1 in ball arithmetic (rho(T) ~ {rho:.10g}, rigorous "
-                      f"lower bound {float_below(lo):.10g})", float_below(lo), rho, method, secs)
+                      f"lower bound {_lower_float(lo):.10g})", _lower_float(lo), rho, method, secs)

@@ -14,6 +14,7 @@ at the API boundary.
 
 from __future__ import annotations
 
+import decimal
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -166,10 +167,49 @@ def to_level(value: object, name: str, *, positive: bool = True) -> Fraction:
     except OverflowError:
         f = math.inf
     if not math.isfinite(f):
-        raise ArgumentError(f"{name} = {value!r} is too large for floating point")
+        raise ArgumentError(f"{name} = {_brief(value, q)} is too large for floating point")
     if q != 0 and f == 0.0:
-        raise ArgumentError(f"{name} = {value!r} is too small for floating point")
+        raise ArgumentError(f"{name} = {_brief(value, q)} is too small for floating point")
     return q
+
+
+def _brief(value: object, q: Fraction) -> str:
+    """``repr(value)``, or its order of magnitude when that is too long to read."""
+    text = repr(value)
+    if len(text) <= 40 or q == 0:
+        return text
+    e = math.log10(abs(q.numerator)) - math.log10(q.denominator)
+    return f"a number of about 10^{e:.0f}"
+
+
+def decimal_str(x: object, digits: int = 10, *, up: bool) -> str:
+    """Decimal text of ``x`` with ``digits`` significant digits, rounded up or down (so a
+    printed upper bound is never below, and a lower bound never above, the exact value).
+
+    Parameters
+    ----------
+    x : Fraction, int or float
+        A float is taken at its exact binary value.
+    digits : int
+    up : bool
+        Round towards +infinity (True) or -infinity (False).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> decimal_str(Fraction(2, 3), 4, up=True), decimal_str(Fraction(2, 3), 4, up=False)
+    ('0.6667', '0.6666')
+    >>> decimal_str(Fraction(1, 2), up=True)
+    '0.5'
+    """
+    q = Fraction(x)
+    ctx = decimal.Context(prec=digits,
+                          rounding=decimal.ROUND_CEILING if up else decimal.ROUND_FLOOR)
+    d = ctx.divide(decimal.Decimal(q.numerator), decimal.Decimal(q.denominator))
+    return f"{d.normalize(ctx):g}" if d != 0 else "0"
 
 
 def fraction_str(x: Fraction) -> str:

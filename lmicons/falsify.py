@@ -10,9 +10,11 @@ arbitrary switching is false (repeat the cycle forever). This module searches fo
   one letter at a time, and a product is extended only while every one of its prefixes grows
   faster than ``target`` in a chosen ellipsoidal norm. Every cycle with spectral radius
   ``>= target`` of length ``<= max_length`` has a rotation that survives this pruning, so
-  the search is complete for those lengths unless a level had to be truncated; and when no
-  product survives, the finite set's joint spectral radius is ``<= target`` (Gripenberg's
-  bound, in floating point).
+  the search is complete for those lengths in floating point - unless a level had to be
+  truncated (``exhaustive`` is then False), more than ``max_candidates`` products of one
+  length reach the target, or a cycle sits within rounding of the target (e.g. a Jordan
+  block at ``rho = 1``); and when no product survives, the finite set's joint spectral radius
+  is ``<= target`` (Gripenberg's bound, in floating point).
 * :func:`find_counterexample` - the search over the DT maps ``I - h Lbar_s`` and the CT
   flows ``expm(-Lbar_s tau)`` of a graph set, each floating-point candidate checked
   rigorously by :func:`lmicons.cycles.check_cycle` before it counts.
@@ -53,6 +55,8 @@ _KEEP = 1.0 - 1e-9
 # norm="auto" solves the SDP for the pruning norm only up to this size (one solve costs ~2 s
 # at n = 30 and minutes beyond 50; the Euclidean norm is used above it)
 _SDP_NORM_MAX = 30
+# memory for one level's extended products (bytes); max_level is capped to stay within it
+_LEVEL_BYTES = 4e8
 
 
 @dataclass(frozen=True)
@@ -63,7 +67,8 @@ class GrowthSearch:
     ----------
     words : tuple of tuple of int
         Products whose spectral radius reached ``target`` (letter indices, first applied
-        first), best first; empty if none.
+        first), shortest first and then by decreasing radius (at most ``max_candidates``
+        per length); empty if none.
     radii : tuple of float
         Their spectral radii.
     best_word : tuple of int
@@ -78,7 +83,8 @@ class GrowthSearch:
     levels : int
         Lengths searched.
     exhaustive : bool
-        No level was truncated to ``max_level``.
+        No level was truncated to ``max_level`` (or to the memory cap) and ``accept`` did not
+        stop the search.
     stopped : bool
         The ``accept`` callback stopped the search.
     seconds : float
@@ -130,7 +136,8 @@ def find_growing_product(
         more than the Euclidean one). Default: Euclidean.
     max_level : int
         Products kept per level; beyond it the most growing ones are kept and the search is
-        no longer exhaustive.
+        no longer exhaustive. It is also capped so that one level's extension stays within
+        about 400 MB (``max_level * N * k^2`` floats).
     max_candidates : int
         Products reaching ``target`` reported per level.
     accept : callable, optional
@@ -185,12 +192,16 @@ def find_growing_product(
         raise ArgumentError(f"max_length must be >= 1, got {max_length}")
     if not (target > 0 and math.isfinite(target)):
         raise ArgumentError(f"target must be a positive number, got {target}")
+    if int(max_level) < 1 or int(max_candidates) < 1:
+        raise ArgumentError(f"max_level and max_candidates must be >= 1, got {max_level} and "
+                            f"{max_candidates}")
     t0 = time.perf_counter()
     letters = np.stack(mats)
     if norm_P is not None:
         R = np.linalg.cholesky(0.5 * (norm_P + norm_P.T)).T       # P = R^T R
         letters = np.einsum("ij,njk,kl->nil", R, letters, np.linalg.inv(R))
     N = len(mats)
+    level_cap = min(int(max_level), max(1, int(_LEVEL_BYTES // (8 * N * max(k, 1) ** 2))))
     # per-letter pruning level: a cycle of length l <= max_length with rho >= target grows
     # at least target^(1/l) >= min(target, target^(1/max_length)) per letter
     keep = min(target, target ** (1.0 / int(max_length))) * _KEEP
@@ -212,7 +223,13 @@ def find_growing_product(
                                     np.tile(np.arange(N), len(words))[:, None]], axis=1)
             mu = np.minimum(np.repeat(mu, N), _norms(prods) ** (1.0 / length))
         products += len(prods)
-        rho = _spectral_radii(prods) if k else np.zeros(len(prods))
+        # products that overflowed are sent to the rigorous check and not extended
+        finite = np.all(np.isfinite(prods), axis=(1, 2))
+        rho = np.full(len(prods), np.inf)
+        if k and finite.any():
+            rho[finite] = _spectral_radii(prods[finite])
+        elif not k:
+            rho[:] = 0.0
         growth = rho ** (1.0 / length)
         j = int(np.argmax(growth))
         if growth[j] > best_growth:
@@ -226,17 +243,17 @@ def find_growing_product(
             if accept is not None and accept(level_words, level_radii):
                 stopped = True
                 break
-        alive = mu > keep
+        alive = (mu > keep) & finite
         prods, words, mu = prods[alive], words[alive], mu[alive]
-        if len(prods) > max_level:
-            top = np.argsort(-mu)[:max_level]
+        if len(prods) > level_cap:
+            top = np.argsort(-mu)[:level_cap]
             prods, words, mu = prods[top], words[top], mu[top]
             exhaustive = False
         if len(prods) == 0:
             break
-        # normalise to avoid overflow in long products (the norms are already recorded)
+    exhaustive = exhaustive and not stopped
     upper: float | None = None
-    if exhaustive and not stopped:
+    if exhaustive:
         upper = max(keep, float(np.max(mu)) if len(mu) else 0.0, best_growth)
     found.sort(key=lambda rw: (len(rw[1]), -rw[0]))
     return GrowthSearch(
@@ -380,6 +397,9 @@ def find_counterexample(
     hq = to_level(h, "h")
     if int(max_length) < 1:
         raise ArgumentError(f"max_length must be >= 1, got {max_length}")
+    if int(max_level) < 1 or int(max_checks) < 1:
+        raise ArgumentError(f"max_level and max_checks must be >= 1, got {max_level} and "
+                            f"{max_checks}")
     modes_n = modes.upper().replace(" ", "")
     if modes_n not in ("CT+DT", "DT+CT", "DT", "CT"):
         raise ArgumentError(f"modes must be 'CT+DT', 'DT' or 'CT', got {modes!r}")
@@ -388,15 +408,38 @@ def find_counterexample(
     if modes_n == "CT" and not tq:
         raise ArgumentError("modes='CT' needs at least one tau")
     steps, mats = _letters(gs, hq, tq, modes_n)
-    P, norm_name = _norm_matrix(gs, hq, norm) if gs.n > 1 else (None, "Euclidean")
-
+    # letters that overflow floating point (huge h or tau) cannot enter the float search:
+    # a DT one is checked on its own right away, a CT one (numerically the projection onto
+    # consensus) is left out
     checks: list[Any] = []
+    dropped = [i for i, M in enumerate(mats) if not np.all(np.isfinite(M))]
+    early: list[tuple[tuple, Any]] = []
+    for i in dropped:
+        if steps[i][0] == "DT":
+            c = check_cycle(gs, hq, [steps[i]])
+            checks.append(c)
+            if c.valid:
+                early.append(((steps[i],), c))
+                break
+    steps = [st for i, st in enumerate(steps) if i not in dropped]
+    mats = [M for i, M in enumerate(mats) if i not in dropped]
+    P, norm_name = (_norm_matrix(gs, hq, norm) if mats and not early
+                    else (None, "none (no search)"))
+
     proved: list[tuple[tuple, Any]] = []
     unproved: list[tuple[tuple, Any]] = []
 
+    seen: set[tuple[int, ...]] = set()
+    budget_out = [False]
+
     def accept(words: list[tuple[int, ...]], radii: list[float]) -> bool:
         for w in words:
+            key = _primitive_rotation(w)
+            if key in seen:      # a rotation or power of a cycle already checked
+                continue
+            seen.add(key)
             if len(checks) >= max_checks:
+                budget_out[0] = True
                 return True
             cyc = tuple(steps[i] for i in w)
             c = check_cycle(gs, hq, cyc)
@@ -407,14 +450,18 @@ def find_counterexample(
             unproved.append((cyc, c))
         return False
 
-    search = find_growing_product(mats, max_length=max_length, norm_P=P,
-                                  max_level=max_level, accept=accept) if gs.n > 1 else None
+    proved.extend(early)
+    search = None
+    if gs.n > 1 and mats and not early:
+        search = find_growing_product(mats, max_length=max_length, norm_P=P,
+                                      max_level=max_level, accept=accept)
     seconds = time.perf_counter() - t0
     common: dict[str, Any] = dict(
         graph_set=gs.name, h=float(hq), h_exact=hq, max_length=int(max_length), taus=tq,
         modes=modes_n, norm=norm_name,
         products=0 if search is None else search.products,
-        checks=len(checks), exhaustive=bool(search is not None and search.exhaustive),
+        checks=len(checks),
+        exhaustive=bool(search is not None and search.exhaustive and not budget_out[0]),
         growth_lower=0.0 if search is None else search.best_growth,
         growth_upper=None if search is None else search.growth_upper,
         best_cycle=() if search is None else tuple(steps[i] for i in search.best_word),
@@ -430,9 +477,13 @@ def find_counterexample(
         reason = (f"floating point sees growth along {cycle_str(cyc)} "
                   f"(rho ~ {c.rho:.10g}) but the rigorous check failed: {c.reason}; "
                   f"reported as a candidate, not a disproof")
+        if budget_out[0]:
+            reason += (f" (the budget of {max_checks} rigorous checks ran out; the search "
+                       f"stopped there)")
         return FalsifyResult(Verdict.INCONCLUSIVE, reason, candidate=cyc, check=c, **common)
     if search is None:
-        return FalsifyResult(Verdict.INCONCLUSIVE, "one agent: nothing to falsify", **common)
+        return FalsifyResult(Verdict.INCONCLUSIVE, "no step could be searched: every letter "
+                             "overflows floating point at this h and tau", **common)
     if search.exhaustive and search.growth_upper is not None and search.growth_upper < 1:
         reason = (f"no cycle of up to {max_length} steps diverges; no product of these "
                   f"{len(steps)} steps survived the pruning, so every switching among exactly "
@@ -444,6 +495,23 @@ def find_counterexample(
         reason = (f"no cycle of up to {max_length} steps found that diverges{why}; best "
                   f"growth per step {search.best_growth:.10g}")
     return FalsifyResult(Verdict.INCONCLUSIVE, reason, **common)
+
+
+def _primitive_rotation(word: tuple[int, ...]) -> tuple[int, ...]:
+    """Canonical form of a cycle: its primitive root (``w = u^k`` -> ``u``, same spectral
+    radius test) at its lexicographically smallest rotation.
+
+    Examples
+    --------
+    >>> _primitive_rotation((1, 0, 1, 0)), _primitive_rotation((2, 0, 1))
+    ((0, 1), (0, 1, 2))
+    """
+    n = len(word)
+    for p in range(1, n + 1):
+        if n % p == 0 and word == word[:p] * (n // p):
+            word = word[:p]
+            break
+    return min(word[i:] + word[:i] for i in range(len(word)))
 
 
 def _crossing(gs: GraphSet, cycle: tuple, lo: float, hi: float, iters: int = 60) -> float:

@@ -51,6 +51,7 @@ from .cycles import cycle_str
 from .disproof import dt_mode_disproof, h_nec_upper, spanning_tree_disproof
 from .errors import ArgumentError
 from .exact import (
+    decimal_str,
     dyadic_symmetric_matrix,
     float_above,
     float_below,
@@ -871,6 +872,13 @@ def max_certified_h(
     t0 = time.perf_counter()
     rtol = _check_rtol(rtol)
     _check_budget(max_solves)
+    if falsify_options is not None and not isinstance(falsify_options, Mapping):
+        raise ArgumentError(f"falsify_options must be a mapping, got "
+                            f"{type(falsify_options).__name__}")
+    for key in ("max_length", "max_searches", "max_level", "max_checks"):
+        v = (falsify_options or {}).get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+            raise ArgumentError(f"falsify_options[{key!r}] must be an integer >= 1, got {v!r}")
     b = analytic_bounds(gs)
     steps: list[SearchStep] = []
 
@@ -975,9 +983,10 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
                        seconds=time.perf_counter() - t0)
     h_fals = float_above(cex.h)
     gap = (h_fals - r.h_lo) / h_fals
-    note = (f"; h_fals = {h_fals:.10g}: the cycle {cycle_str(cex.cycle)} does not converge "
-            f"there ({cex.evidence.method}), so the true limit lies in "
-            f"[{r.h_lo:.10g}, {h_fals:.10g}] (relative width {gap:.1e})")
+    lo_text = decimal_str(r.certificate.h if r.certificate is not None else r.h_lo, up=False)
+    note = (f"; h_fals = {decimal_str(cex.h, up=True)}: the cycle {cycle_str(cex.cycle)} does "
+            f"not converge there ({cex.evidence.method}), so the true limit lies in "
+            f"[{lo_text}, {decimal_str(cex.h, up=True)}] (relative width {gap:.1e})")
     return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=cex,
                    falsify_searches=len(runs), falsify_products=products,
                    falsify_seconds=secs, seconds=time.perf_counter() - t0)

@@ -766,3 +766,75 @@ def test_smallest_falsified_h_diverging_pair(diverging_pair, certified_h):
 def test_smallest_falsified_h_bad_bracket(example, lo, hi):
     with pytest.raises(ArgumentError, match="must be below"):
         smallest_falsified_h(example("path-3"), lo, hi)
+
+
+# ---------------------------------------------------------------------------- review regressions
+def test_check_cycle_survives_float_overflow(example):
+    """Huge h: the float radius overflows, the rigorous decision still stands."""
+    gs = example("path-3")
+    c = check_cycle(gs, "1e200", [("DT", "P3"), ("DT", "P3")])
+    assert c.valid and c.rho_lower >= 1
+    c = check_cycle(gs, "1e200", [("DT", "P3"), ("CT", "P3", "1")])
+    assert c.valid and c.rho_lower > 1
+
+
+def test_check_cycle_refuses_huge_ct_durations_quickly(example):
+    """tau * ||L|| beyond the ball-arithmetic limit: not checked (never proved), no hang."""
+    c = check_cycle(example("path-3"), "0.5", [("CT", "P3", "1e15"), ("DT", "P3")])
+    assert not c.valid and c.method == "none" and "too long" in c.reason
+    assert c.seconds < 5
+
+
+def test_ct_cycle_with_repeated_eigenvalues_is_proved(example):
+    """star-5: the DT map has a repeated eigenvalue; cluster enclosures prove rho > 1 where
+    isolating ones cannot (independent float radius > 1)."""
+    gs = example("star-5")
+    g = gs.graph_names[0]
+    cyc = [("DT", g), ("CT", g, "1e-6")]
+    h = Fraction(4005, 10000)
+    c = check_cycle(gs, h, cyc)
+    assert float_cycle_rho(gs, h, cyc) > 1.001
+    assert c.valid and 1 < c.rho_lower <= c.rho * (1 + 1e-12)
+
+
+def test_check_budget_is_not_exhaustive(example):
+    """When the rigorous-check budget stops the search, it is not called exhaustive."""
+    r = find_counterexample(example("path-3"), "1e-300", max_checks=3)
+    assert r.verdict is Verdict.INCONCLUSIVE
+    assert not r.exhaustive and r.checks <= 3 and "budget" in r.reason
+    with pytest.raises(ArgumentError):
+        find_counterexample(example("path-3"), "0.5", max_checks=0)
+    with pytest.raises(ArgumentError):
+        find_counterexample(example("path-3"), "0.5", max_level=-1)
+
+
+def test_max_certified_h_rejects_bad_falsify_options_up_front(example):
+    for bad in ({"max_length": 0}, {"max_searches": -1}, {"max_length": 2.5}):
+        with pytest.raises(ArgumentError):
+            lmicons.max_certified_h(example("path-3"), falsify_options=bad)
+
+
+def test_counterexample_file_errors_name_the_problem(tmp_path, example):
+    """Bad fields give a CertificateError-backed invalid result with the real reason."""
+    r = find_counterexample(example("directed-switching-pair"), "0.81")
+    base = r.counterexample.to_dict()
+    cases = [("h", "0", "h must be > 0"), ("h", "1e400", "too large"),
+             ("cycle", None, "cycle must be a list"), ("cycle", 5, "cycle must be a list"),
+             ("cycle", [["CT", "G1", "1e300"], ["DT", "G1"]], "too long")]
+    for key, value, needle in cases:
+        data = dict(base)
+        data[key] = value
+        path = tmp_path / "c.json"
+        path.write_text(json.dumps(data))
+        res = lmicons.check(path)
+        assert not res.valid and needle in res.reason, (key, value, res.reason)
+
+
+def test_printed_bracket_rounds_outwards(example):
+    """The printed h_lo is <= the certified h and the printed h_fals >= the disproved h."""
+    r = lmicons.max_certified_h(example("directed-switching-pair"))
+    rows = [ln.split() for ln in str(r).splitlines()]
+    h_lo = next(row for row in rows if row[:3] == ["h_lo", "(certified,", "exact)"])
+    h_fals = next(row for row in rows if row[:2] == ["h_fals", "(disproved)"])
+    assert Fraction(h_lo[3]) <= r.certificate.h
+    assert Fraction(h_fals[2]) >= r.counterexample.h

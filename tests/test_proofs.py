@@ -24,6 +24,16 @@ def test_proofs_directory_is_complete():
 
 
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
+def test_file_holds_the_built_in_example_it_names(path):
+    """A check proves the claim for the graph set inside the file: it must be the built-in
+    example of that name (same agents, graphs and exact weights), not a look-alike."""
+    obj = lmicons.load_certificate(path)
+    gs = obj.graph_set
+    assert gs == lmicons.GraphSet.example(gs.name)
+    assert gs.exact_laplacians == lmicons.GraphSet.example(gs.name).exact_laplacians
+
+
+@pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
 def test_certificate_file_is_valid(path):
     """Each file passes the exact check (no solver involved)."""
     result = lmicons.check(path)
