@@ -497,7 +497,9 @@ class CertifyResult:
     certificate : Certificate or None
         Present iff CERTIFIED.
     disproof : Disproof or None
-        Present iff DISPROVED.
+        The mode that breaks the claim (DISPROVED by a single mode).
+    counterexample : Counterexample or None
+        The switching cycle that does not converge (DISPROVED by switching).
     check : CheckResult or None
         The exact check that was run (valid iff CERTIFIED).
     method : str
@@ -530,10 +532,13 @@ class CertifyResult:
     sdp_solves: int = 0
     seconds: float = 0.0
     graph_set: str = ""
+    counterexample: Counterexample | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "verdict": self.verdict.name, "reason": self.reason, "graph_set": self.graph_set,
+            "counterexample": None if self.counterexample is None
+            else self.counterexample.to_dict(),
             "h": fraction_str(self.h_exact), "rho_c": fraction_str(self.rho_c_exact),
             "kappa": fraction_str(self.kappa_exact),
             "margins": {k: _json_float(v) for k, v in self.margins.items()},

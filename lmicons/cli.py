@@ -101,9 +101,10 @@ def _cmd_bounds(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def _cmd_certify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     r = certify(_graphs(args.graphs), args.h, rho_c=args.rho_c, kappa=args.kappa,
-                use_sdp=not args.no_sdp)
+                use_sdp=not args.no_sdp, falsify=not args.no_falsify)
     _emit(args, r, out)
     _save(args, r.certificate, err)
+    _save(args, r.counterexample, err, dest="save_counterexample", what="counterexample")
     return EXIT[r.verdict]
 
 
@@ -282,7 +283,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--rho-c", default="0", help="CT rate to certify (default 0)")
     sp.add_argument("--kappa", default="1", help="DT factor to certify (default 1)")
     sp.add_argument("--no-sdp", action="store_true", help="closed-form candidates only")
+    sp.add_argument("--no-falsify", action="store_true",
+                    help="no switching-cycle search when no CQLF is found")
     sp.add_argument("--save", metavar="F", help="write the certificate to F (JSON)")
+    sp.add_argument("--save-counterexample", metavar="F",
+                    help="write the counterexample (a diverging switching cycle) to F")
     common(sp)
     sp.set_defaults(func=_cmd_certify)
 

@@ -8,7 +8,9 @@ checked exactly), or INCONCLUSIVE (neither, with the reason). The order is
 2. cheap candidates (``P = I`` and, for one digraph, the eigenvector and commuting
    constructions), screened in floating point and then proved exactly,
 3. one well-centred SDP (maximise the margin ``t`` with ``P >= t I``, each LMI ``>= t I``,
-   ``trace P = n - 1``) whose ``P`` is rounded to rationals and proved exactly.
+   ``trace P = n - 1``) whose ``P`` is rounded to rationals and proved exactly,
+4. when no CQLF is found: a short search for a switching cycle that does not converge
+   (:func:`lmicons.find_counterexample`, checked rigorously), which disproves the claim.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from .certificate import Certificate, CertifyResult, Verdict, now
 from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
 from .errors import ArgumentError
 from .exact import fraction_str, to_level
+from .falsify import find_counterexample
 from .graphs import GraphSet
 from .lmi import CQLFProblem, block_margins
 from .search import Candidate, cheap_candidates
@@ -38,6 +41,8 @@ def certify(
     rho_c: float | str | Fraction = 0,
     kappa: float | str | Fraction = 1,
     use_sdp: bool = True,
+    falsify: bool = True,
+    falsify_max_length: int = 8,
 ) -> CertifyResult:
     """Certify, disprove, or fail to decide consensus under arbitrary switching at ``h``.
 
@@ -53,12 +58,17 @@ def certify(
         DT factor to certify (``V(k+1) <= kappa V(k)``), ``0 < kappa <= 1``.
     use_sdp : bool
         Allow an SDP solve when the closed-form candidates do not suffice.
+    falsify : bool
+        When no CQLF is found, search switching cycles of up to ``falsify_max_length``
+        steps (DT maps and CT flows) for one that does not converge; a rigorously checked
+        one makes the answer DISPROVED (consensus, and so any rate claim, fails at ``h``).
+    falsify_max_length : int
 
     Returns
     -------
     CertifyResult
         ``.verdict`` (:class:`Verdict`), ``.reason``, ``.margins``, and ``.certificate``
-        (CERTIFIED) or ``.disproof`` (DISPROVED).
+        (CERTIFIED) or ``.disproof`` / ``.counterexample`` (DISPROVED).
 
     Raises
     ------
@@ -75,6 +85,9 @@ def certify(
     'DISPROVED'
     >>> certify(GraphSet.example("path-3"), "0.6", kappa="0.16").verdict.name  # paper's k
     'DISPROVED'
+    >>> r = certify(GraphSet.example("switching-chains-3"), "0.6")   # each mode: h_nec = 1
+    >>> r.verdict.name, r.counterexample.cycle
+    ('DISPROVED', (('DT', 'G1'), ('DT', 'G2')))
     """
     t0 = time.perf_counter()
     hq = to_level(h, "h")
@@ -117,19 +130,49 @@ def certify(
 
     prob = CQLFProblem(lbars, ct=rq > 0, dt=True)
     out = prob.solve(h=hf, rho=rf, kappa=kf)
+
+    notes: list[str] = []
+
+    def falsified(norm_P: np.ndarray | None, **kw: object) -> CertifyResult | None:
+        if not falsify:
+            return None
+        norm: object = "identity"
+        if norm_P is not None and np.all(np.isfinite(norm_P)):
+            w = np.linalg.eigvalsh(0.5 * (norm_P + norm_P.T))
+            if w[0] > 1e-10 * w[-1]:
+                norm = norm_P
+        f = find_counterexample(gs, hq, max_length=falsify_max_length, norm=norm)
+        if f.counterexample is None:
+            notes.append(f"; the switching-cycle search found no counterexample either "
+                         f"({f.products} cycles of up to {falsify_max_length} steps examined"
+                         + (", a floating-point candidate failed its rigorous check"
+                            if f.candidate is not None else "") + ")")
+            return None
+        return result(Verdict.DISPROVED,
+                      f"no CQLF, and consensus fails: {f.reason}",
+                      counterexample=f.counterexample, **kw)
+
     if not out.accurate:
+        dis_r = falsified(None, margins=best_margins, method=best_cand.label,
+                          sdp_solves=out.calls)
+        if dis_r is not None:
+            return dis_r
         return result(Verdict.INCONCLUSIVE,
-                      f"the SDP solver returned {out.status!r}: no usable candidate",
+                      f"the SDP solver returned {out.status!r}: no usable candidate"
+                      + "".join(notes),
                       margins=best_margins, method=best_cand.label, sdp_solves=out.calls)
     assert out.P is not None and out.margin is not None
     margins = block_margins(lbars, gs.graph_names, out.P, h=hf, rho=rf, kappa=kf)
     label = "SDP (Clarabel, cvxpy)"
     if out.margin <= 0:
+        dis_r = falsified(out.P, margins=margins, method=label, sdp_solves=out.calls)
+        if dis_r is not None:
+            return dis_r
         return result(
             Verdict.INCONCLUSIVE,
             f"no common quadratic Lyapunov function found: the best SDP margin is "
             f"t = {out.margin:.3e} <= 0 (Clarabel). Consensus may still hold (the CQLF test "
-            f"is only sufficient for directed switching sets)",
+            f"is only sufficient for directed switching sets)" + "".join(notes),
             margins=margins, method=label, sdp_solves=out.calls)
     cand = Candidate(label, out.P)
     P_rat = cand.rational()

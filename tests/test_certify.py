@@ -264,3 +264,23 @@ def test_result_serializes_and_prints(example):
     d = json.loads(json.dumps(dis.to_dict()))
     assert d["verdict"] == "DISPROVED" and d["certificate"] is None
     assert d["disproof"]["kind"] == "no-spanning-tree"
+
+
+# ---------------------------------------------------------------------------- switching cycles
+def test_certify_disproves_by_a_switching_cycle():
+    """switching-chains-3: each DT mode converges for h < 1, switching fails from h = 1/2.
+    At 0.6 certify() is DISPROVED by the 2-step cycle (rho = 1.27498, numpy oracle), at 0.45
+    CERTIFIED, and with falsify=False only INCONCLUSIVE."""
+    import numpy as np
+
+    gs = lmicons.GraphSet.example("switching-chains-3")
+    r = lmicons.certify(gs, "0.6")
+    assert r.verdict is lmicons.Verdict.DISPROVED and r.disproof is None
+    assert r.counterexample.check().valid
+    assert {s[1] for s in r.counterexample.cycle} == {"G1", "G2"}
+    A1, A2 = (np.eye(3) - 0.6 * L for L in gs.laplacians)
+    Q = np.linalg.svd(np.ones((1, 3)))[2][1:]
+    assert max(abs(np.linalg.eigvals(Q @ A2 @ A1 @ Q.T))) > 1.27
+    assert lmicons.certify(gs, "0.6", falsify=False).verdict is lmicons.Verdict.INCONCLUSIVE
+    assert lmicons.certify(gs, "0.45").verdict is lmicons.Verdict.CERTIFIED
+    assert "counterexample" in r.to_dict() and r.to_dict()["counterexample"]["h"] == "3/5"

@@ -77,6 +77,19 @@ def test_certify_verdicts_are_sound(spec, t, h_abs):
     if spec.all_spanning_trees() and (spec.undirected or gs.m == 1) and t <= Fraction(9, 10):
         # the paper's Theorems 1-3: every h < h_nec works, and lmicons finds it
         assert r.verdict is Verdict.CERTIFIED
+    if r.counterexample is not None:
+        # a switching-cycle disproof: re-proved, and numpy (full n x n maps, the consensus
+        # eigenvalue 1 projected out) sees the cycle's spectral radius >= 1
+        assert r.verdict is Verdict.DISPROVED and r.counterexample.check().valid
+        n = gs.n
+        maps = dict(zip(gs.graph_names, spec.laplacians(), strict=True))
+        T = np.eye(n)
+        for step in r.counterexample.cycle:
+            L = maps[step[1]]
+            T = (np.eye(n) - float(h) * L if step[0] == "DT"
+                 else sla.expm(-float(step[2]) * L)) @ T
+        Q = np.linalg.svd(np.ones((1, n)))[2][1:]
+        assert max(abs(np.linalg.eigvals(Q @ T @ Q.T))) >= 1 - 1e-9
 
 
 @given(graph_set_specs(trees=None))
