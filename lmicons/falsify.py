@@ -40,7 +40,7 @@ import numpy as np
 import scipy.linalg
 
 from .certificate import Counterexample, FalsifyResult, Verdict
-from .cycles import check_cycle, cycle_str, transition_matrix
+from .cycles import _float_radius, check_cycle, cycle_str
 from .errors import ArgumentError
 from .exact import round_up, to_level
 from .graphs import GraphSet
@@ -519,7 +519,8 @@ def _crossing(gs: GraphSet, cycle: tuple, lo: float, hi: float, iters: int = 60)
     bisection; ``rho(T(hi)) >= 1`` is assumed). CT durations are scaled with ``h`` when they
     were chosen as multiples of ``h`` - here they are kept fixed."""
     def rho(h: float) -> float:
-        return float(max(abs(np.linalg.eigvals(transition_matrix(gs, h, cycle)))))
+        r = _float_radius(gs, h, cycle)
+        return r if math.isfinite(r) else math.inf     # overflow: certainly growing
     if rho(lo) >= 1:
         return lo
     a, b = lo, hi
