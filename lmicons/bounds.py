@@ -28,9 +28,9 @@ from typing import Any
 import numpy as np
 
 from .errors import ArgumentError
-from .exact import charpoly, h_nec_of_roots, root_enclosures, to_level
+from .exact import h_nec_of_roots, to_level
 from .graphs import GraphSet
-from .subspace import orthonormal_reduced, rational_reduced
+from .subspace import eigenvalue_enclosures, orthonormal_reduced
 
 __all__ = [
     "AnalyticBounds",
@@ -343,11 +343,10 @@ def analytic_bounds(gs: GraphSet, h: float | str | Fraction | None = None) -> An
     lbars = orthonormal_reduced(gs)
     graphs = []
     exact_small = gs.n - 1 <= _EXACT_SPECTRUM_UP_TO
-    rats = rational_reduced(gs) if exact_small else (None,) * gs.m
-    for s, (rep, Lb, Lr) in enumerate(zip(reports, lbars, rats, strict=True)):
-        if Lr is not None:
+    for s, (rep, Lb) in enumerate(zip(reports, lbars, strict=True)):
+        if exact_small:
             # exact characteristic polynomial + certified roots: right for Jordan blocks too
-            roots = root_enclosures(charpoly(Lr))
+            roots = eigenvalue_enclosures(gs, s)
             eigs = tuple(sorted((complex(float(z.real.mid()), float(z.imag.mid()))
                                  for z in roots), key=lambda z: (z.real, z.imag)))
             enc = h_nec_of_roots(roots) if rep.has_spanning_tree else None

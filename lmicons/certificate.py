@@ -951,7 +951,8 @@ class FalsifyResult:
     checks : int
         Rigorous checks made.
     exhaustive : bool
-        No length was truncated: every cycle of up to ``max_length`` steps was covered.
+        No length was truncated and the check budget did not run out: every cycle of up to
+        ``max_length`` steps over the searched steps was covered (in floating point).
     growth_lower : float
         Best growth per step ``rho(T)^(1/length)`` seen (floating point).
     growth_upper : float or None

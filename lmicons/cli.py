@@ -156,12 +156,8 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     cert, note = None, ""
     if args.certificate is not None:
         cert = load_certificate(args.certificate)
-        if not hasattr(cert, "kappa"):
+        if isinstance(cert, Counterexample):
             raise LmiconsError(f"{args.certificate}: a counterexample, not a certificate")
-        chk = cert.check()
-        if not chk.valid:
-            raise LmiconsError(f"{args.certificate}: the certificate does not check: "
-                               f"{chk.reason}")
     elif not args.no_bound:
         rate = max_decay_rate(gs, args.h)
         cert = rate.certificate

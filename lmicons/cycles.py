@@ -40,7 +40,7 @@ from .exact import arb_lower, charpoly, float_below, identity, is_schur_stable, 
 from .exact import to_level as _to_level
 from .graphs import GraphSet
 from .schedule import Schedule
-from .subspace import orthonormal_reduced, rational_reduced
+from .subspace import eigenvalue_enclosures, orthonormal_reduced, rational_reduced
 
 __all__ = ["Step", "parse_cycle", "cycle_str", "transition_matrix", "CycleCheck",
            "check_cycle"]
@@ -225,15 +225,12 @@ def _single_graph_dt(gs: GraphSet, h: Fraction, graph: str) -> tuple[bool, Fract
     """Decide ``max |1 - h lambda| >= 1`` over the eigenvalues of ``Lrat_graph`` from
     rigorous root enclosures: (True, lower bound of that max), (False, 0), or None if a ball
     straddles the unit circle."""
-    cache = gs._cache.setdefault("lrat_root_enclosures", {})
+    roots = eigenvalue_enclosures(gs, gs.graph_names.index(graph))
     with flint.ctx.workprec(256):      # h may sit within 1e-16 of the boundary
-        if graph not in cache:
-            i = gs.graph_names.index(graph)
-            cache[graph] = root_enclosures(charpoly(rational_reduced(gs)[i]))
         hb = flint.acb(flint.arb(flint.fmpq(h.numerator, h.denominator)))
         best = Fraction(0)
         undecided = False
-        for lam in cache[graph]:
+        for lam in roots:
             mod = abs(1 - hb * lam)
             if mod >= 1:
                 best = max(best, arb_lower(mod))
@@ -343,9 +340,6 @@ def check_cycle(gs: GraphSet, h: object, cycle: Iterable[Any], *, prec: int = 12
     steps = parse_cycle(gs, cycle)
     k = gs.n - 1
     rho = _float_radius(gs, hq, steps)
-    if k == 0:
-        return CycleCheck(False, "one agent: nothing to disagree about", 0.0, 0.0, "none",
-                          time.perf_counter() - t0)
     if all(s[0] == "DT" for s in steps) and len({s[1] for s in steps}) == 1:
         # one graph's DT map, repeated: eigenvalues (1 - h lambda)^len, decided from the
         # rigorous eigenvalue enclosures of Lrat (small integers, fast even at n = 100)

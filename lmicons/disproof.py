@@ -26,13 +26,13 @@ from .certificate import Disproof
 from .exact import (
     charpoly,
     float_above,
-    h_nec_enclosure,
+    h_nec_of_roots,
     identity,
     is_schur_stable,
     root_enclosures,
 )
 from .graphs import GraphSet
-from .subspace import orthonormal_reduced, rational_reduced
+from .subspace import eigenvalue_enclosures, orthonormal_reduced, rational_reduced
 
 __all__ = ["spanning_tree_disproof", "dt_mode_disproof", "rate_disproof", "h_nec_upper"]
 
@@ -174,9 +174,9 @@ def rate_disproof(gs: GraphSet, h: Fraction, rho_c: Fraction, kappa: Fraction) -
     hq = flint.fmpq(h.numerator, h.denominator)
     rq = flint.arb(flint.fmpq(rho_c.numerator, rho_c.denominator))
     kq = flint.arb(flint.fmpq(kappa.numerator, kappa.denominator))
-    for name, Lr in zip(gs.graph_names, rational_reduced(gs), strict=True):
+    for s, (name, Lr) in enumerate(zip(gs.graph_names, rational_reduced(gs), strict=True)):
         if rho_c > 0:
-            for z in root_enclosures(charpoly(Lr)):
+            for z in eigenvalue_enclosures(gs, s):
                 if z.real < rq:
                     lam = complex(float(z.real.mid()), float(z.imag.mid()))
                     return Disproof(
@@ -236,9 +236,9 @@ def h_nec_upper(gs: GraphSet, graph: str | None = None) -> float:
     """
     names = gs.graph_names if graph is None else (graph,)
     best = float("inf")
-    for name, Lr in zip(gs.graph_names, rational_reduced(gs), strict=True):
+    for s, name in enumerate(gs.graph_names):
         if name not in names:
             continue
-        enc = h_nec_enclosure(Lr)
+        enc = h_nec_of_roots(eigenvalue_enclosures(gs, s))
         best = min(best, 0.0 if enc is None else float_above(enc[1]))
     return best

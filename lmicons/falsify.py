@@ -452,7 +452,7 @@ def find_counterexample(
 
     proved.extend(early)
     search = None
-    if gs.n > 1 and mats and not early:
+    if mats and not early:
         search = find_growing_product(mats, max_length=max_length, norm_P=P,
                                       max_level=max_level, accept=accept)
     seconds = time.perf_counter() - t0
@@ -491,7 +491,8 @@ def find_counterexample(
                   f"spectral radius <= {search.growth_upper:.10g} < 1); other CT durations "
                   f"are not covered")
     else:
-        why = "" if search.exhaustive else f" (levels truncated to {max_level} products)"
+        why = ("" if search.exhaustive else
+               " (not exhaustive: levels truncated or the check budget ran out)")
         reason = (f"no cycle of up to {max_length} steps found that diverges{why}; best "
                   f"growth per step {search.best_growth:.10g}")
     return FalsifyResult(Verdict.INCONCLUSIVE, reason, **common)
@@ -516,8 +517,7 @@ def _primitive_rotation(word: tuple[int, ...]) -> tuple[int, ...]:
 
 def _crossing(gs: GraphSet, cycle: tuple, lo: float, hi: float, iters: int = 60) -> float:
     """Smallest-found ``h`` in ``[lo, hi]`` with ``rho(T(h)) >= 1`` along one cycle (float
-    bisection; ``rho(T(hi)) >= 1`` is assumed). CT durations are scaled with ``h`` when they
-    were chosen as multiples of ``h`` - here they are kept fixed."""
+    bisection; ``rho(T(hi)) >= 1`` is assumed). The cycle's CT durations stay fixed."""
     def rho(h: float) -> float:
         r = _float_radius(gs, h, cycle)
         return r if math.isfinite(r) else math.inf     # overflow: certainly growing
@@ -590,8 +590,12 @@ def smallest_falsified_h(
         raise ArgumentError(f"lo = {float(loq):.10g} must be below hi = {float(hiq):.10g}")
     runs: list[FalsifyResult] = []
     best: Counterexample | None = None
-    # single DT modes at hi need no search (and no SDP): one graph's map repeated
-    for g in gs.graph_names:
+    # single DT modes at hi need no search (and no SDP); the most unstable one (floating
+    # point) is checked first, since each rigorous check costs an eigenvalue isolation
+    k = gs.n - 1
+    radius = {g: float(max(abs(np.linalg.eigvals(np.eye(k) - float(hiq) * Lb))))
+              for g, Lb in zip(gs.graph_names, orthonormal_reduced(gs), strict=True)}
+    for g in sorted(gs.graph_names, key=lambda g: -radius[g]):
         c = check_cycle(gs, hiq, [("DT", g)])
         if c.valid:
             best = Counterexample(gs, hiq, (("DT", g),), c)

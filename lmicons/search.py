@@ -885,7 +885,7 @@ def max_certified_h(
     def finish(r: MaxHResult) -> MaxHResult:
         if not falsify:
             return r
-        return _with_falsification(gs, r, t0, dict(falsify_options or {}))
+        return _with_falsification(gs, r, t0, dict(falsify_options or {}), nec_up)
 
     nod = spanning_tree_disproof(gs)
     if nod is not None:
@@ -959,10 +959,11 @@ def max_certified_h(
 
 
 def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
-                        options: dict[str, Any]) -> MaxHResult:
-    """Add ``h_fals`` (a checked counterexample) to a max-h result."""
+                        options: dict[str, Any], nec_up: float) -> MaxHResult:
+    """Add ``h_fals`` (a checked counterexample) to a max-h result; ``nec_up`` is the
+    proved upper bound of ``h_nec`` (a single DT mode fails there)."""
     t1 = time.perf_counter()
-    top = r.h_hi_proved if r.h_hi_proved_basis == "h_nec" else h_nec_upper(gs)
+    top = nec_up
     if not (math.isfinite(top) and top > 0):
         return r
     hi = Fraction(top)

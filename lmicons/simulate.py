@@ -268,6 +268,7 @@ def simulate(
     samples_per_unit: float = 50,
     dt_duration: float = 1.0,
     certificate: Certificate | None = None,
+    check_certificate: bool = True,
 ) -> SimulationResult:
     """Run the switched system along a schedule.
 
@@ -289,6 +290,10 @@ def simulate(
     certificate : Certificate, optional
         For ``gs`` at ``h`` (or, with ``rho_c = 0`` and ``kappa = 1``, at some ``h' >= h``):
         then ``V`` and the certified bound ``V_bound`` are computed at every sample.
+    check_certificate : bool
+        Re-prove the certificate exactly first (default): an invalid one is refused, so
+        ``V_bound`` is always a proved bound. With False it is used as given (to test a
+        claim against a run).
 
     Returns
     -------
@@ -337,6 +342,10 @@ def simulate(
     d_dt = _positive(dt_duration, "dt_duration")
     x = _initial_state(gs, x0)
     cert = None if certificate is None else _certificate_data(certificate, gs, hq)
+    if certificate is not None and check_certificate:
+        chk = certificate.check()
+        if not chk.valid:
+            raise ArgumentError(f"the certificate does not pass the exact check: {chk.reason}")
 
     total = 1 + sum(_ct_count(float(s.duration), spu) if s.kind == "CT" else 2
                     for s in schedule)

@@ -20,10 +20,11 @@ from fractions import Fraction
 import flint
 import numpy as np
 
-from .exact import fmpq_matrix
+from .exact import charpoly, fmpq_matrix, root_enclosures
 from .graphs import GraphSet
 
 __all__ = [
+    "eigenvalue_enclosures",
     "helmert_basis",
     "orthonormal_reduced",
     "rational_reduced",
@@ -198,3 +199,32 @@ def identity_rational(n: int) -> list[list[Fraction]]:
     k = n - 1
     return [[(Fraction(1) if i == j else Fraction(0)) - Fraction(1, n) for j in range(k)]
             for i in range(k)]
+
+
+def eigenvalue_enclosures(gs: GraphSet, s: int) -> tuple[flint.acb, ...]:
+    """Rigorous enclosures of the eigenvalues of ``Lrat_s`` (those of ``L_s`` without one
+    zero), with multiplicity; computed once per graph and cached on ``gs``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    s : int
+        Index of the graph in ``gs.graph_names``.
+
+    Returns
+    -------
+    tuple of flint.acb
+        From the exact characteristic polynomial and FLINT's certified root isolation
+        (:func:`lmicons.exact.root_enclosures`): exact for Jordan blocks, balls of radius
+        about 1e-150 or smaller. About 0.7 s per graph at n = 100.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")
+    >>> sorted(round(float(z.real.mid()), 12) for z in eigenvalue_enclosures(gs, 0))
+    [1.0, 3.0]
+    """
+    cache = gs._cache.setdefault("eigenvalue_enclosures", {})
+    if s not in cache:
+        cache[s] = tuple(root_enclosures(charpoly(rational_reduced(gs)[s])))
+    return cache[s]

@@ -258,7 +258,9 @@ def test_a_false_rate_claim_violates_the_bound():
     sched = [("DT", "P3")] * 3
     x0 = [1, -2, 1]
     assert simulate(gs, "0.6", sched, x0, certificate=good).bound_respected
-    r = simulate(gs, "0.6", sched, x0, certificate=bad)
+    with pytest.raises(ArgumentError, match="exact check"):
+        simulate(gs, "0.6", sched, x0, certificate=bad)     # refused: not a proof
+    r = simulate(gs, "0.6", sched, x0, certificate=bad, check_certificate=False)
     assert not r.bound_respected
     assert r.bound_ratio == pytest.approx((0.64 / 0.5) ** 3, rel=1e-9)
     assert "VIOLATED" in str(r)
