@@ -22,19 +22,8 @@ Examples
 """
 
 from .bounds import AnalyticBounds, analytic_bounds, nonlinear_protocol_bound
-from .certificate import (
-    Certificate,
-    CertifyResult,
-    Counterexample,
-    DecayRateResult,
-    Disproof,
-    FalsifyResult,
-    MaxHResult,
-    SearchStep,
-    Verdict,
-    check,
-    load_certificate,
-)
+from .certificate import check, load_certificate
+from .counterexample import Counterexample
 from .cycles import CycleCheck, check_cycle
 from .decide import certify
 from .errors import (
@@ -48,6 +37,16 @@ from .errors import (
 from .falsify import find_counterexample, find_growing_product, smallest_falsified_h
 from .graphs import GraphSet, example_names
 from .plot import plot_simulation
+from .quadratic import Certificate
+from .results import (
+    CertifyResult,
+    DecayRateResult,
+    Disproof,
+    FalsifyResult,
+    MaxHResult,
+    SearchStep,
+    Verdict,
+)
 from .search import max_certified_h, max_decay_rate
 from .simulate import Schedule, Segment, SimulationResult, simulate
 from .verify import CheckResult

@@ -16,11 +16,14 @@ from typing import Any, TextIO
 
 from . import __version__
 from .bounds import analytic_bounds
-from .certificate import Counterexample, SearchStep, Verdict, check, dumps, load_certificate
+from .certificate import check, load_certificate
+from .counterexample import Counterexample
 from .decide import certify
 from .errors import LmiconsError, LmiconsWarning
 from .falsify import find_counterexample
 from .graphs import GraphSet, example_names, example_path
+from .jsonio import dumps
+from .results import SearchStep, Verdict
 from .search import max_certified_h, max_decay_rate
 
 EXIT = {Verdict.CERTIFIED: 0, Verdict.DISPROVED: 1, Verdict.INCONCLUSIVE: 3}

@@ -36,13 +36,21 @@ import flint
 import numpy as np
 import scipy.linalg
 
-from .exact import arb_lower, charpoly, float_below, identity, is_schur_stable, root_enclosures
+from .exact import (
+    arb_lower,
+    charpoly,
+    float_below,
+    fraction_str,
+    identity,
+    is_schur_stable,
+    root_enclosures,
+)
 from .exact import to_level as _to_level
 from .graphs import GraphSet
 from .schedule import Schedule
 from .subspace import eigenvalue_enclosures, orthonormal_reduced, rational_reduced
 
-__all__ = ["Step", "parse_cycle", "cycle_str", "transition_matrix", "CycleCheck",
+__all__ = ["Step", "parse_cycle", "cycle_str", "step_to_list", "transition_matrix", "CycleCheck",
            "check_cycle"]
 
 Step = tuple  # ("DT", graph) or ("CT", graph, tau: Fraction)
@@ -105,6 +113,18 @@ def cycle_str(cycle: Sequence[Step]) -> str:
     for s in cycle:
         parts.append(f"DT({s[1]})" if s[0] == "DT" else f"CT({s[1]}, {s[2]})")
     return " -> ".join(parts)
+
+
+def step_to_list(step: Step) -> list[str]:
+    """A step as it is written in files: ``["DT", graph]`` or ``["CT", graph, "tau"]``
+    (``tau`` an exact rational string).
+
+    Examples
+    --------
+    >>> step_to_list(("CT", "G1", Fraction(1, 3))), step_to_list(("DT", "G2"))
+    (['CT', 'G1', '1/3'], ['DT', 'G2'])
+    """
+    return ["DT", step[1]] if step[0] == "DT" else ["CT", step[1], fraction_str(step[2])]
 
 
 def transition_matrix(gs: GraphSet, h: object, cycle: Iterable[Any]) -> np.ndarray:

@@ -20,13 +20,15 @@ from fractions import Fraction
 
 import numpy as np
 
-from .certificate import Certificate, CertifyResult, Verdict, now
 from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
 from .errors import ArgumentError
 from .exact import fraction_str, to_level
 from .falsify import find_counterexample
 from .graphs import GraphSet
+from .jsonio import now
 from .lmi import CQLFProblem, block_margins
+from .quadratic import Certificate
+from .results import CertifyResult, Verdict
 from .search import Candidate, cheap_candidates
 from .subspace import orthonormal_reduced
 from .verify import verify_lmis

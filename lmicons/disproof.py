@@ -22,7 +22,6 @@ from fractions import Fraction
 import flint
 import numpy as np
 
-from .certificate import Disproof
 from .exact import (
     charpoly,
     float_above,
@@ -32,6 +31,7 @@ from .exact import (
     root_enclosures,
 )
 from .graphs import GraphSet
+from .results import Disproof
 from .subspace import eigenvalue_enclosures, orthonormal_reduced, rational_reduced
 
 __all__ = ["spanning_tree_disproof", "dt_mode_disproof", "rate_disproof", "h_nec_upper"]

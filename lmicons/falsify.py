@@ -39,11 +39,12 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from .certificate import Counterexample, FalsifyResult, Verdict
+from .counterexample import Counterexample
 from .cycles import _float_radius, check_cycle, cycle_str
 from .errors import ArgumentError
 from .exact import round_up, to_level
 from .graphs import GraphSet
+from .results import FalsifyResult, Verdict
 from .subspace import orthonormal_reduced
 
 __all__ = ["GrowthSearch", "find_growing_product", "find_counterexample",

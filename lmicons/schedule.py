@@ -21,6 +21,7 @@ import numpy as np
 from .errors import ArgumentError
 from .exact import fraction_str, to_fraction, to_level
 from .graphs import GraphSet
+from .jsonio import dumps
 
 __all__ = ["Segment", "Schedule", "KINDS"]
 
@@ -497,7 +498,6 @@ class Schedule:
         '{\\n "schedule": [\\n  ["DT", "G1"]\\n ]\\n}\\n'
         """
         path = Path(path)
-        from .certificate import dumps  # noqa: PLC0415 - certificate imports this module's peers
 
         path.write_text(dumps(self.to_dict()), encoding="utf-8")
         return path

@@ -39,14 +39,6 @@ import numpy as np
 import scipy.linalg as sla
 
 from .bounds import analytic_bounds
-from .certificate import (
-    Certificate,
-    DecayRateResult,
-    MaxHResult,
-    SearchStep,
-    Verdict,
-    now,
-)
 from .cycles import cycle_str
 from .disproof import dt_mode_disproof, h_nec_upper, spanning_tree_disproof
 from .errors import ArgumentError
@@ -61,7 +53,10 @@ from .exact import (
 )
 from .falsify import smallest_falsified_h
 from .graphs import GraphSet
+from .jsonio import now
 from .lmi import CQLFProblem, SolveOutcome, lyapunov_terms
+from .quadratic import Certificate
+from .results import DecayRateResult, MaxHResult, SearchStep, Verdict
 from .subspace import helmert_basis, identity_rational, orth_to_rational, orthonormal_reduced
 from .verify import CheckResult, verify_lmis, verify_no_cqlf
 

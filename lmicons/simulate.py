@@ -58,10 +58,10 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from .certificate import Certificate
 from .errors import ArgumentError, DimensionError
 from .exact import fraction_str, to_level
 from .graphs import GraphSet
+from .quadratic import Certificate
 from .schedule import KINDS, Schedule, Segment, _positive
 
 __all__ = ["Segment", "Schedule", "SimulationResult", "simulate", "KINDS", "MAX_SAMPLES"]

@@ -1,0 +1,162 @@
+"""Reading and writing lmicons' JSON files: one layout for every kind of file.
+
+* :func:`dumps` - JSON text with matrix rows on one line, strict (no NaN / Infinity);
+* :func:`read_json` - a UTF-8 JSON file with every decimal read exactly (``0.1`` is 1/10);
+* :func:`exact_rational` - an exact rational string from a file (``"1013/2500"``), with an
+  error that names the file and the entry;
+* :func:`now` and :data:`VERSION` - provenance.
+
+Every certificate kind (:mod:`lmicons.quadratic`, :mod:`lmicons.counterexample`, ...) and the
+schedules use these, so that a file of any kind reads and fails the same way.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+from decimal import Decimal
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+from .errors import CertificateError
+
+__all__ = ["VERSION", "dumps", "exact_rational", "json_float", "now", "read_json"]
+
+VERSION = "0.1.0"
+
+
+def dumps(obj: Any, indent: int = 1) -> str:
+    """JSON text with every list of scalars (a matrix row) on one line, for human readers.
+
+    Parameters
+    ----------
+    obj : object
+        JSON-ready data: dicts (keys written with ``str``), lists, tuples and scalars that
+        :func:`json.dumps` accepts, e.g. the ``to_dict()`` of a result.
+    indent : int
+        Spaces per nesting level.
+
+    Returns
+    -------
+    str
+        The JSON text, ending with a newline. Non-finite floats are written as ``null``
+        (strict JSON has no NaN or Infinity).
+
+    Examples
+    --------
+    >>> print(dumps({"P": [["1", "0"], ["0", "1"]]}), end="")
+    {
+     "P": [
+      ["1", "0"],
+      ["0", "1"]
+     ]
+    }
+    """
+    def enc(o: Any, level: int) -> str:
+        pad, inner = " " * (indent * level), " " * (indent * (level + 1))
+        if isinstance(o, dict):
+            if not o:
+                return "{}"
+            items = [f"{inner}{json.dumps(str(k))}: {enc(v, level + 1)}" for k, v in o.items()]
+            return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+        if isinstance(o, (list, tuple)):
+            if all(not isinstance(v, (dict, list, tuple)) for v in o):
+                return "[" + ", ".join(enc(v, level + 1) for v in o) + "]"
+            return "[\n" + ",\n".join(inner + enc(v, level + 1) for v in o) + "\n" + pad + "]"
+        if isinstance(o, float) and not math.isfinite(o):
+            return "null"  # strict JSON has no NaN / Infinity
+        return json.dumps(o)
+    return enc(obj, 0) + "\n"
+
+
+
+def read_json(path: str | Path) -> Any:
+    """Read a UTF-8 JSON file with decimals kept exact (as :class:`decimal.Decimal`).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    object
+        The parsed JSON; floats in the file are ``Decimal`` so that ``0.1`` stays 1/10.
+
+    Raises
+    ------
+    CertificateError
+        Not UTF-8 or not JSON (the message names the file).
+    OSError
+        The file cannot be read.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> f = os.path.join(tempfile.mkdtemp(), "x.json")
+    >>> _ = open(f, "w").write('{"h": 0.1}')
+    >>> read_json(f)
+    {'h': Decimal('0.1')}
+    """
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+        return json.loads(text, parse_float=Decimal)
+    except UnicodeDecodeError as exc:
+        raise CertificateError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+    except json.JSONDecodeError as exc:
+        raise CertificateError(f"{path}: not valid JSON: {exc}") from None
+
+
+def exact_rational(value: Any, what: str, source: str) -> Fraction:
+    """An exact rational from a file entry: a string such as ``"1013/2500"`` or an integer.
+
+    Parameters
+    ----------
+    value : object
+        The entry as parsed.
+    what : str
+        Its name in the message (``"P[1][2]"``, ``"h"``).
+    source : str
+        The file (or object) it came from.
+
+    Returns
+    -------
+    Fraction
+
+    Raises
+    ------
+    CertificateError
+        Not a string or integer, or not a rational.
+
+    Examples
+    --------
+    >>> exact_rational("1013/2500", "h", "c.json")
+    Fraction(1013, 2500)
+    >>> exact_rational(0.5, "h", "c.json")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    lmicons.errors.CertificateError: c.json: h must be an exact rational string ..., got 0.5
+    """
+    if isinstance(value, bool) or not isinstance(value, (str, int)):
+        raise CertificateError(f"{source}: {what} must be an exact rational string such as "
+                               f"\"1013/2500\", got {value!r}")
+    try:
+        return Fraction(str(value).strip())
+    except (ValueError, ZeroDivisionError):
+        raise CertificateError(f"{source}: {what} = {value!r} is not a rational") from None
+
+
+def json_float(x: float | None) -> float | None:
+    """A float for JSON: non-finite values become None (``null``)."""
+    if x is None:
+        return None
+    return x if math.isfinite(x) else None
+
+
+
+def now() -> str:
+    """The current UTC time, ISO 8601, to the second (provenance)."""
+    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+

@@ -1,0 +1,608 @@
+"""What the API returns: verdicts, search steps and results.
+
+* :class:`Verdict` - CERTIFIED (exact proof), DISPROVED (a checked counterexample),
+  INCONCLUSIVE (neither; the reason says why).
+* :class:`Disproof` - a mode that does not converge (or decays too slowly), with evidence.
+* :class:`SearchStep` - one step of a search (trace and progress line).
+* :class:`CertifyResult`, :class:`MaxHResult`, :class:`DecayRateResult`,
+  :class:`FalsifyResult` - small frozen dataclasses with the status, the numbers and the
+  evidence; they print well and serialize to JSON (``to_dict``).
+
+The proofs they carry are their own kinds: :mod:`lmicons.quadratic` (certificates) and
+:mod:`lmicons.counterexample` (switching cycles).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import TYPE_CHECKING, Any
+
+from .cycles import CycleCheck, cycle_str, step_to_list
+from .exact import decimal_str, fraction_str
+from .jsonio import json_float
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .counterexample import Counterexample
+    from .quadratic import Certificate
+    from .verify import CheckResult
+
+__all__ = ["Verdict", "Disproof", "SearchStep", "CertifyResult", "MaxHResult",
+           "DecayRateResult", "FalsifyResult"]
+
+
+class Verdict(enum.Enum):
+    """The three answers lmicons gives.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6").verdict
+    <Verdict.CERTIFIED: 'certified'>
+    >>> Verdict("disproved"), str(Verdict.INCONCLUSIVE)
+    (<Verdict.DISPROVED: 'disproved'>, 'INCONCLUSIVE')
+    """
+
+    CERTIFIED = "certified"
+    DISPROVED = "disproved"
+    INCONCLUSIVE = "inconclusive"
+
+    def __str__(self) -> str:
+        return self.name
+
+
+
+@dataclass(frozen=True)
+class Disproof:
+    """Evidence that a claim is false: a mode that, used forever, breaks it.
+
+    Attributes
+    ----------
+    kind : str
+        ``"no-spanning-tree"``, ``"dt-mode-not-converging"``, ``"ct-rate-too-high"`` or
+        ``"dt-factor-too-low"``.
+    graph : str
+        The mode's graph.
+    mode : str
+        ``"CT"`` or ``"DT"``.
+    eigenvalue : complex
+        The offending eigenvalue of ``L_s`` (floating-point value, for reading).
+    detail : str
+        The argument in words.
+    method : str
+        How it was proved: ``"combinatorial"`` (condensation), ``"Schur-Cohn (exact)"`` or
+        ``"arb root enclosure"``.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> d = lmicons.certify(lmicons.GraphSet.example("path-3"), "0.7").disproof   # h_nec = 2/3
+    >>> d.kind, d.graph, d.mode, d.method
+    ('dt-mode-not-converging', 'P3', 'DT', 'Schur-Cohn (exact)')
+    >>> d.eigenvalue
+    (3+0j)
+    """
+
+    kind: str
+    graph: str
+    mode: str
+    eigenvalue: complex
+    detail: str
+    method: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "graph": self.graph, "mode": self.mode,
+                "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
+                "detail": self.detail, "method": self.method}
+
+    def __str__(self) -> str:
+        return f"{self.mode} mode {self.graph}: {self.detail} [{self.method}]"
+
+
+
+@dataclass(frozen=True)
+class SearchStep:
+    """One step of a search, for the trace and the progress line.
+
+    Attributes
+    ----------
+    index : int
+    kind : str
+        ``"candidate"``, ``"probe"``, ``"dinkelbach"``, ``"extrapolate"``, ``"bracket"``,
+        ``"exact-check"``.
+    level : float
+        The level tried (``h`` or a rate).
+    status : str
+        Solver status, or ``"no-sdp"`` for closed-form candidates, or the exact check's
+        outcome.
+    margin : float or None
+    own_level : float or None
+        The level the resulting ``P`` certifies by its own generalized eigenvalues.
+    lo, hi : float
+        The bracket after the step.
+    seconds : float
+    note : str
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> step = lmicons.max_certified_h(lmicons.GraphSet.example("path-3")).trace[0]
+    >>> step.index, step.kind, step.status, step.note
+    (1, 'candidate', 'no-sdp', '[h] P = I')
+    """
+
+    index: int
+    kind: str
+    level: float
+    status: str
+    margin: float | None
+    own_level: float | None
+    lo: float
+    hi: float
+    seconds: float
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: getattr(self, k) for k in ("index", "kind", "level", "status", "margin",
+                                              "own_level", "lo", "hi", "seconds", "note")}
+
+    def __str__(self) -> str:
+        m = "" if self.margin is None else f" t={self.margin:+.3e}"
+        o = "" if self.own_level is None else f" own={self.own_level:.10g}"
+        return (f"#{self.index:<2d} {self.kind:<11} at {self.level:.10g}: {self.status}{m}{o} "
+                f"-> [{self.lo:.10g}, {self.hi:.10g}] ({self.seconds:.2f}s) {self.note}").rstrip()
+
+
+
+@dataclass(frozen=True)
+class CertifyResult:
+    """Result of :func:`lmicons.certify`.
+
+    Attributes
+    ----------
+    verdict : Verdict
+    reason : str
+    h, rho_c, kappa : float
+        The claim that was tested (exact values in ``h_exact`` etc. and in the certificate).
+    h_exact, rho_c_exact, kappa_exact : Fraction
+    margins : dict
+        Smallest eigenvalue of each LMI block for the candidate ``P`` (orthonormal basis,
+        ``trace P = n - 1``); empty when no candidate was tried.
+    certificate : Certificate or None
+        Present iff CERTIFIED.
+    disproof : Disproof or None
+        The mode that breaks the claim (DISPROVED by a single mode).
+    counterexample : Counterexample or None
+        The switching cycle that does not converge (DISPROVED by switching).
+    check : CheckResult or None
+        The exact check that was run (valid iff CERTIFIED).
+    method : str
+    sdp_solves : int
+    seconds : float
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> r = lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6")
+    >>> r.verdict.name, r.h_exact, r.method, r.sdp_solves
+    ('CERTIFIED', Fraction(3, 5), 'P = I', 0)
+    >>> r.check.valid, r.disproof is None
+    (True, True)
+    """
+
+    verdict: Verdict
+    reason: str
+    h: float
+    rho_c: float
+    kappa: float
+    h_exact: Fraction
+    rho_c_exact: Fraction
+    kappa_exact: Fraction
+    margins: dict[str, float] = field(default_factory=dict)
+    certificate: Certificate | None = None
+    disproof: Disproof | None = None
+    check: CheckResult | None = None
+    method: str = ""
+    sdp_solves: int = 0
+    seconds: float = 0.0
+    graph_set: str = ""
+    counterexample: Counterexample | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "verdict": self.verdict.name, "reason": self.reason, "graph_set": self.graph_set,
+            "counterexample": None if self.counterexample is None
+            else self.counterexample.to_dict(),
+            "h": fraction_str(self.h_exact), "rho_c": fraction_str(self.rho_c_exact),
+            "kappa": fraction_str(self.kappa_exact),
+            "margins": {k: json_float(v) for k, v in self.margins.items()},
+            "method": self.method, "sdp_solves": self.sdp_solves, "seconds": self.seconds,
+            "disproof": None if self.disproof is None else self.disproof.to_dict(),
+            "check": None if self.check is None else self.check.to_dict(),
+            "certificate": None if self.certificate is None else self.certificate.to_dict(),
+        }
+
+    def __str__(self) -> str:
+        lines = [f"{self.verdict.name}: {self.graph_set} at h = {fraction_str(self.h_exact)}"
+                 + ("" if self.rho_c_exact == 0 and self.kappa_exact == 1 else
+                    f", rho_c = {fraction_str(self.rho_c_exact)}, "
+                    f"kappa = {fraction_str(self.kappa_exact)}"),
+                 f"  {self.reason}"]
+        if self.margins:
+            worst = min(self.margins.items(), key=lambda kv: kv[1])
+            lines.append(f"  candidate P: {self.method}; smallest LMI eigenvalue "
+                         f"{worst[1]:.3e} ({worst[0]})")
+        if self.check is not None and self.verdict is Verdict.CERTIFIED:
+            lines.append(f"  exact check: {len(self.check.checks)} LMIs proved over the "
+                         f"rationals in {self.check.seconds:.3f}s")
+        if self.sdp_solves:
+            lines.append(f"  SDP solves: {self.sdp_solves}")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class MaxHResult:
+    """Result of :func:`lmicons.max_certified_h`.
+
+    Attributes
+    ----------
+    verdict : Verdict
+        CERTIFIED when ``h_lo`` carries an exact certificate; DISPROVED when no ``h`` works
+        (a graph without spanning tree); INCONCLUSIVE otherwise.
+    h_lo : float
+        Largest certified sampling period (exact value in ``certificate.h``); 0.0 if none.
+        The certificate also proves every ``h`` in ``(0, h_lo]``.
+    h_hi : float
+        Upper end of the bracket: at and above ``h_hi`` consensus provably fails
+        (``h_hi_basis == "h_nec"``), or no CQLF exists, proved by an exact dual certificate
+        (``"no-cqlf"``), or the solver found no CQLF (``"solver"``, a claim).
+    h_hi_basis : str
+    h_hi_proved : float
+        The smallest proved upper end (``"h_nec"`` or ``"no-cqlf"``); equals ``h_hi`` unless
+        the solver's claim is tighter than what could be proved (the solver's accuracy near
+        the boundary limits the dual proofs to about 1e-5 relative).
+    h_hi_proved_basis : str
+    no_cqlf_check : CheckResult or None
+        The exact check of the dual certificate behind ``"no-cqlf"``.
+    h_fals : float or None
+        The smallest ``h`` at which a checked counterexample was found (a switching cycle
+        that does not converge; rounded up to a float): consensus under arbitrary switching
+        fails there, so the true limit lies in ``[h_lo, h_fals]``. None when none was found
+        (or the search was switched off).
+    counterexample : Counterexample or None
+        The cycle behind ``h_fals`` (its exact ``h`` is ``counterexample.h``).
+    falsify_searches, falsify_products : int
+        Counterexample searches made and cycles they examined.
+    falsify_seconds : float
+    h_nec : float
+    paper_bound : float or None
+    paper_theorem : str or None
+    sdp_solves : int
+    certificate : Certificate or None
+    trace : tuple of SearchStep
+    reason : str
+    rtol : float
+    seconds : float
+    disproof : Disproof or None
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> r = lmicons.max_certified_h(lmicons.GraphSet.example("path-3"))       # h_nec = 2/3
+    >>> r.verdict.name, round(r.h_lo, 6), round(r.h_hi, 6), r.h_hi_basis
+    ('CERTIFIED', 0.666667, 0.666667, 'h_nec')
+    >>> r.gap < r.rtol
+    True
+    """
+
+    verdict: Verdict
+    h_lo: float
+    h_hi: float
+    h_hi_basis: str
+    h_nec: float
+    paper_bound: float | None
+    paper_theorem: str | None
+    sdp_solves: int
+    certificate: Certificate | None
+    trace: tuple[SearchStep, ...]
+    reason: str
+    rtol: float
+    seconds: float
+    graph_set: str = ""
+    disproof: Disproof | None = None
+    h_hi_proved: float = math.inf
+    h_hi_proved_basis: str = "none"
+    no_cqlf_check: CheckResult | None = None
+    h_fals: float | None = None
+    counterexample: Counterexample | None = None
+    falsify_searches: int = 0
+    falsify_products: int = 0
+    falsify_seconds: float = 0.0
+
+    @property
+    def gap(self) -> float:
+        """Relative width ``(h_hi - h_lo) / h_hi`` of the bracket."""
+        return (self.h_hi - self.h_lo) / self.h_hi if self.h_hi > 0 else 0.0
+
+    @property
+    def falsified_gap(self) -> float | None:
+        """Relative width ``(h_fals - h_lo) / h_fals`` of the bracket on the true limit
+        (None without ``h_fals``)."""
+        if self.h_fals is None or self.h_fals <= 0:
+            return None
+        return (self.h_fals - self.h_lo) / self.h_fals
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "verdict": self.verdict.name, "graph_set": self.graph_set, "h_lo": self.h_lo,
+            "h_lo_exact": None if self.certificate is None else fraction_str(self.certificate.h),
+            "h_hi": self.h_hi, "h_hi_basis": self.h_hi_basis, "gap": self.gap,
+            "h_hi_proved": json_float(self.h_hi_proved),
+            "h_hi_proved_basis": self.h_hi_proved_basis,
+            "no_cqlf_check": None if self.no_cqlf_check is None else self.no_cqlf_check.to_dict(),
+            "h_fals": self.h_fals,
+            "h_fals_exact": None if self.counterexample is None
+            else fraction_str(self.counterexample.h),
+            "falsified_gap": self.falsified_gap,
+            "counterexample": None if self.counterexample is None
+            else self.counterexample.to_dict(),
+            "falsify_searches": self.falsify_searches,
+            "falsify_products": self.falsify_products,
+            "falsify_seconds": self.falsify_seconds,
+            "h_nec": self.h_nec, "paper_bound": self.paper_bound,
+            "paper_theorem": self.paper_theorem, "sdp_solves": self.sdp_solves,
+            "rtol": self.rtol, "seconds": self.seconds, "reason": self.reason,
+            "disproof": None if self.disproof is None else self.disproof.to_dict(),
+            "trace": [s.to_dict() for s in self.trace],
+            "certificate": None if self.certificate is None else self.certificate.to_dict(),
+        }
+
+    def __str__(self) -> str:
+        names = {"h_nec": "consensus fails (h_nec), proved", "solver": "no CQLF (solver claim)",
+                 "no-cqlf": "no CQLF, proved (dual certificate)", "none": "no h > 0 works"}
+        basis = names.get(self.h_hi_basis, self.h_hi_basis)
+        lines = [f"{self.verdict.name}: largest certified h for {self.graph_set}", ""]
+        # printed lower ends are rounded down and upper ends up: the printed bracket
+        # always contains the proved one
+        lo = decimal_str(self.certificate.h if self.certificate is not None else self.h_lo,
+                         up=False)
+        lines.append(f"  h_lo (certified, exact)   {lo}"
+                     + ("" if self.certificate is None else
+                        f"   = {fraction_str(self.certificate.h)}"))
+        hi = decimal_str(self.h_hi, up=True) if math.isfinite(self.h_hi) else "inf"
+        lines.append(f"  h_hi                      {hi}   [{basis}]")
+        if self.h_hi_basis == "solver" and math.isfinite(self.h_hi_proved):
+            lines.append(f"  h_hi, proved              {decimal_str(self.h_hi_proved, up=True)}"
+                         f"   [{names.get(self.h_hi_proved_basis, self.h_hi_proved_basis)}]")
+        lines.append(f"  relative gap              {self.gap:.2e}")
+        if self.counterexample is not None:
+            cyc = cycle_str(self.counterexample.cycle)
+            cyc = cyc if len(cyc) <= 60 else cyc[:57] + "..."
+            fals = decimal_str(self.counterexample.h, up=True)
+            lines.append(f"  h_fals (disproved)        {fals}   [{cyc}]")
+            lines.append(f"  true limit in             [{lo}, {fals}]"
+                         f"   (relative width {self.falsified_gap:.2e})")
+        elif self.falsify_searches:
+            lines.append(f"  h_fals                    none found ({self.falsify_searches} "
+                         f"searches)")
+        lines.append(f"  h_nec (necessary)         {self.h_nec:.10g}")
+        if self.paper_bound is not None:
+            lines.append(f"  paper bound ({self.paper_theorem})    {self.paper_bound:.10g}")
+        else:
+            lines.append("  paper bound               none (no theorem of the paper applies)")
+        lines.append(f"  SDP solves                {self.sdp_solves}")
+        lines.append(f"  time                      {self.seconds:.2f} s")
+        if self.certificate is not None:
+            lines.append(f"  certificate               {self.certificate.method}")
+        lines.append(f"  {self.reason}")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class DecayRateResult:
+    """Result of :func:`lmicons.max_decay_rate` at a fixed ``h``.
+
+    Attributes
+    ----------
+    verdict : Verdict
+        CERTIFIED when at least the combined rate carries a certificate.
+    h : float
+    rho_c : float
+        Best certified CT rate (with consensus at ``h``); 0.0 if none.
+    kappa : float
+        Best certified DT factor; 1.0 if none.
+    alpha : float
+        Best certified combined rate ``min(rho_c', -ln(kappa')/2)`` of one ``P``.
+    rho_c_limit, kappa_limit, alpha_limit : float
+        Mode-wise limits (no CQLF does better; the best values for undirected sets and for
+        one digraph).
+    certificate : Certificate or None
+        Certifies ``alpha`` (its ``rho_c`` and ``kappa`` jointly).
+    rho_c_certificate, kappa_certificate : Certificate or None
+    sdp_solves : int
+    trace : tuple of SearchStep
+    reason : str
+    seconds : float
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> r = lmicons.max_decay_rate(lmicons.GraphSet.example("path-3"), "0.6")
+    >>> r.verdict.name, round(r.kappa, 6), round(r.kappa_limit, 6)
+    ('CERTIFIED', 0.64, 0.64)
+    >>> r.certificate.check().valid
+    True
+    """
+
+    verdict: Verdict
+    h: float
+    rho_c: float
+    kappa: float
+    alpha: float
+    rho_c_limit: float
+    kappa_limit: float
+    alpha_limit: float | None
+    certificate: Certificate | None
+    rho_c_certificate: Certificate | None
+    kappa_certificate: Certificate | None
+    sdp_solves: int
+    trace: tuple[SearchStep, ...]
+    reason: str
+    seconds: float
+    graph_set: str = ""
+    paper_rates: Any = None
+    disproof: Disproof | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        def c(x: Certificate | None) -> Any:
+            return None if x is None else x.to_dict()
+        return {
+            "verdict": self.verdict.name, "graph_set": self.graph_set, "h": self.h,
+            "rho_c": self.rho_c, "kappa": self.kappa, "alpha": self.alpha,
+            "rho_c_exact": None if self.rho_c_certificate is None
+            else fraction_str(self.rho_c_certificate.rho_c),
+            "kappa_exact": None if self.kappa_certificate is None
+            else fraction_str(self.kappa_certificate.kappa),
+            "rho_c_limit": self.rho_c_limit, "kappa_limit": self.kappa_limit,
+            "alpha_limit": json_float(self.alpha_limit),
+            "paper_rates": None if self.paper_rates is None else self.paper_rates.to_dict(),
+            "sdp_solves": self.sdp_solves, "seconds": self.seconds, "reason": self.reason,
+            "disproof": None if self.disproof is None else self.disproof.to_dict(),
+            "trace": [s.to_dict() for s in self.trace],
+            "certificate": c(self.certificate), "rho_c_certificate": c(self.rho_c_certificate),
+            "kappa_certificate": c(self.kappa_certificate),
+        }
+
+    def __str__(self) -> str:
+        def f(x: float | None) -> str:
+            return "n/a" if x is None else f"{x:.10g}"
+        lines = [f"{self.verdict.name}: best certified decay rates for {self.graph_set} at "
+                 f"h = {self.h:g}", ""]
+        lines.append(f"  {'':<26}{'certified':>16}{'mode-wise limit':>18}")
+        lines.append(f"  {'rho_c (CT rate)':<26}{f(self.rho_c):>16}{f(self.rho_c_limit):>18}")
+        lines.append(f"  {'kappa (DT factor)':<26}{f(self.kappa):>16}{f(self.kappa_limit):>18}")
+        lines.append(f"  {'alpha (combined)':<26}{f(self.alpha):>16}{f(self.alpha_limit):>18}")
+        if self.paper_rates is not None:
+            p = self.paper_rates
+            lines.append(f"  paper's printed formulas ({p.theorem}): rho_c = {p.rho_c:.7g}, "
+                         f"kappa = {p.kappa:.7g}, alpha = {p.alpha:.7g}")
+        lines.append(f"  SDP solves {self.sdp_solves}, time {self.seconds:.2f} s")
+        lines.append(f"  {self.reason}")
+        return "\n".join(lines)
+
+
+
+@dataclass(frozen=True)
+class FalsifyResult:
+    """Result of :func:`lmicons.find_counterexample`.
+
+    Attributes
+    ----------
+    verdict : Verdict
+        DISPROVED when a cycle was proved not to converge, else INCONCLUSIVE.
+    reason : str
+    graph_set : str
+    h : float
+    h_exact : Fraction
+    max_length : int
+    taus : tuple of Fraction
+        CT durations searched.
+    modes : str
+    norm : str
+        The pruning norm used.
+    products : int
+        Products (cycles) examined.
+    checks : int
+        Rigorous checks made.
+    exhaustive : bool
+        No length was truncated and the check budget did not run out: every cycle of up to
+        ``max_length`` steps over the searched steps was covered (in floating point).
+    growth_lower : float
+        Best growth per step ``rho(T)^(1/length)`` seen (floating point).
+    growth_upper : float or None
+        Gripenberg's bound on the growth of every switching among exactly these steps, when
+        the search was exhaustive (floating point).
+    best_cycle : tuple
+        The cycle with the largest growth per step seen.
+    seconds : float
+    cycle : tuple or None
+        The disproving cycle (DISPROVED only).
+    check : CycleCheck or None
+        The rigorous check of ``cycle`` (or of ``candidate``).
+    counterexample : Counterexample or None
+    candidate : tuple or None
+        A cycle floating point says grows, whose rigorous check failed (INCONCLUSIVE).
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> r = lmicons.find_counterexample(lmicons.GraphSet.example("path-3"), "0.7")
+    >>> r.verdict.name, r.products > 0, r.counterexample.check().valid
+    ('DISPROVED', True, True)
+    """
+
+    verdict: Verdict
+    reason: str
+    graph_set: str
+    h: float
+    h_exact: Fraction
+    max_length: int
+    taus: tuple[Fraction, ...]
+    modes: str
+    norm: str
+    products: int
+    checks: int
+    exhaustive: bool
+    growth_lower: float
+    growth_upper: float | None
+    best_cycle: tuple
+    seconds: float
+    cycle: tuple | None = None
+    check: CycleCheck | None = None
+    counterexample: Counterexample | None = None
+    candidate: tuple | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        def cyc(c: tuple | None) -> Any:
+            return None if c is None else [step_to_list(s) for s in c]
+        return {
+            "verdict": self.verdict.name, "reason": self.reason, "graph_set": self.graph_set,
+            "h": fraction_str(self.h_exact), "max_length": self.max_length,
+            "taus": [fraction_str(t) for t in self.taus], "modes": self.modes,
+            "norm": self.norm, "products": self.products, "checks": self.checks,
+            "exhaustive": self.exhaustive, "growth_lower": json_float(self.growth_lower),
+            "growth_upper": json_float(self.growth_upper),
+            "best_cycle": cyc(self.best_cycle), "cycle": cyc(self.cycle),
+            "candidate": cyc(self.candidate),
+            "check": None if self.check is None else self.check.to_dict(),
+            "seconds": self.seconds,
+            "counterexample": None if self.counterexample is None
+            else self.counterexample.to_dict(),
+        }
+
+    def __str__(self) -> str:
+        lines = [f"{self.verdict.name}: counterexample search for {self.graph_set} at "
+                 f"h = {fraction_str(self.h_exact)}", ""]
+        if self.cycle is not None:
+            lines.append(f"  cycle                {cycle_str(self.cycle)}")
+            lines.append(f"  rho(T)               {self.check.rho:.10g}  (rigorous lower "
+                         f"bound {self.check.rho_lower:.10g}, {self.check.method})")
+        elif self.candidate is not None:
+            lines.append(f"  candidate (unproved) {cycle_str(self.candidate)}")
+        if self.best_cycle and self.cycle is None:
+            lines.append(f"  best cycle seen      {cycle_str(self.best_cycle)}")
+        lines.append(f"  growth per step      {self.growth_lower:.10g} (best seen)"
+                     + ("" if self.growth_upper is None else
+                        f", <= {self.growth_upper:.10g} for these steps (Gripenberg)"))
+        taus = ", ".join(fraction_str(t) for t in self.taus) or "none"
+        lines.append(f"  searched             cycles of <= {self.max_length} steps, modes "
+                     f"{self.modes}, CT tau in {{{taus}}}, norm: {self.norm}")
+        lines.append(f"  cycles examined      {self.products}"
+                     + ("" if self.exhaustive else " (levels truncated)"))
+        lines.append(f"  rigorous checks      {self.checks}")
+        lines.append(f"  time                 {self.seconds:.2f} s")
+        lines.append(f"  {self.reason}")
+        return "\n".join(lines)
+
