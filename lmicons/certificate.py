@@ -4,6 +4,8 @@ Every kind of proof lmicons writes is its own module with its own file format, i
 ``from_dict`` / ``to_dict`` / ``save`` and an exact ``check()``:
 
 * :mod:`lmicons.quadratic` - common quadratic Lyapunov functions (``lmicons-certificate/1``);
+* :mod:`lmicons.polynomial` - polynomial (SOS) Lyapunov functions of degree 2d
+  (``lmicons-polynomial-certificate/1``);
 * :mod:`lmicons.counterexample` - switching cycles that do not converge
   (``lmicons-counterexample/1``).
 
@@ -21,6 +23,7 @@ from .counterexample import COUNTEREXAMPLE_FORMAT, Counterexample
 from .cycles import CycleCheck
 from .errors import CertificateError
 from .jsonio import read_json
+from .polynomial import POLYNOMIAL_FORMAT, PolynomialCertificate
 from .quadratic import FORMAT, Certificate
 from .verify import CheckResult
 
@@ -31,9 +34,10 @@ __all__ = ["KINDS", "ProofFile", "load_certificate", "check"]
 KINDS: dict[str, Any] = {
     FORMAT: Certificate,
     COUNTEREXAMPLE_FORMAT: Counterexample,
+    POLYNOMIAL_FORMAT: PolynomialCertificate,
 }
 
-ProofFile = Certificate | Counterexample
+ProofFile = Certificate | PolynomialCertificate | Counterexample
 
 
 def load_certificate(path: str | Path) -> ProofFile:

@@ -41,6 +41,21 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _degree(text: str) -> int | str:
+    """argparse type: ``auto`` or an even integer >= 2."""
+    t = text.strip().lower()
+    if t == "auto":
+        return "auto"
+    try:
+        value = int(t)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or an even integer >= 2, got "
+                                         f"{text!r}") from None
+    if value < 2 or value % 2:
+        raise argparse.ArgumentTypeError(f"expected 'auto' or an even integer >= 2, got {value}")
+    return value
+
+
 def _graphs(spec: str) -> GraphSet:
     p = Path(spec)
     if p.exists():
@@ -104,7 +119,7 @@ def _cmd_bounds(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def _cmd_certify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     r = certify(_graphs(args.graphs), args.h, rho_c=args.rho_c, kappa=args.kappa,
-                use_sdp=not args.no_sdp, falsify=not args.no_falsify)
+                use_sdp=not args.no_sdp, falsify=not args.no_falsify, degree=args.degree)
     _emit(args, r, out)
     _save(args, r.certificate, err)
     _save(args, r.counterexample, err, dest="save_counterexample", what="counterexample")
@@ -114,9 +129,11 @@ def _cmd_certify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 def _cmd_max_h(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     prog = _Progress(err, not args.quiet)
     try:
+        dopts = {} if args.target is None else {"target": args.target}
         r = max_certified_h(_graphs(args.graphs), rtol=args.rtol, max_solves=args.max_solves,
                             progress=prog, falsify=not args.no_falsify,
-                            falsify_options={"max_length": args.max_length})
+                            falsify_options={"max_length": args.max_length},
+                            degree=args.degree, degree_options=dopts)
     finally:
         prog.done()
     _emit(args, r, out)
@@ -133,7 +150,7 @@ def _cmd_falsify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     taus = None if args.tau is None else [t for t in args.tau.split(",") if t.strip()]
     r = find_counterexample(_graphs(args.graphs), args.h, max_length=args.max_length,
                             taus=taus, modes=args.modes, norm=args.norm,
-                            max_level=args.max_level)
+                            max_level=args.max_level, max_products=args.max_products)
     _emit(args, r, out)
     _save(args, r.counterexample, err, what="counterexample")
     return EXIT[r.verdict]
@@ -191,7 +208,7 @@ def _cmd_rate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     prog = _Progress(err, not args.quiet)
     try:
         r = max_decay_rate(_graphs(args.graphs), args.h, rtol=args.rtol,
-                           max_solves=args.max_solves, progress=prog)
+                           max_solves=args.max_solves, progress=prog, degree=args.degree)
     finally:
         prog.done()
     _emit(args, r, out)
@@ -270,6 +287,11 @@ def build_parser() -> argparse.ArgumentParser:
     def common(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("--json", action="store_true", help="machine-readable output")
 
+    def degree(sp: argparse.ArgumentParser, default: str, what: str) -> None:
+        sp.add_argument("--degree", type=_degree, default=default, metavar="D",
+                        help=f"degree of the Lyapunov function V: 2 (quadratic), 4, 6, 8, ... "
+                             f"or auto ({what}; default {default})")
+
     sp = sub.add_parser("bounds", help="the paper's analytic bounds and h_nec")
     sp.add_argument("graphs", metavar="GRAPHS")
     sp.add_argument("--h", default=None, help="also evaluate the rate formulas at this h")
@@ -287,6 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--save", metavar="F", help="write the certificate to F (JSON)")
     sp.add_argument("--save-counterexample", metavar="F",
                     help="write the counterexample (a diverging switching cycle) to F")
+    degree(sp, "auto", "auto: quadratic, then 4, 6, 8 within the size budget")
     common(sp)
     sp.set_defaults(func=_cmd_certify)
 
@@ -303,14 +326,21 @@ def build_parser() -> argparse.ArgumentParser:
                     help="longest switching cycle searched for h_fals (16)")
     sp.add_argument("--save-counterexample", metavar="F",
                     help="write the counterexample at h_fals to F (JSON)")
+    degree(sp, "auto", "auto: climb 4, 6, 8 while the bracket [h_lo, h_fals] is wider than "
+                       "--target and the lifted size is <= 35")
+    sp.add_argument("--target", type=float, default=None,
+                    help="degree=auto: stop climbing below this relative bracket width "
+                         "(0.005)")
     common(sp)
     sp.set_defaults(func=_cmd_max_h)
 
     sp = sub.add_parser("falsify", help="search a switching cycle that does not converge at h")
     sp.add_argument("graphs", metavar="GRAPHS")
     sp.add_argument("--h", required=True, help="sampling period (exact decimal or p/q)")
-    sp.add_argument("--max-length", type=_positive_int, default=8,
-                    help="longest cycle searched (8)")
+    sp.add_argument("--max-length", type=_positive_int, default=None,
+                    help="longest cycle searched (default: deepen until the work budget)")
+    sp.add_argument("--max-products", type=_positive_int, default=None,
+                    help="work budget: cycles examined (default 200000)")
     sp.add_argument("--tau", default=None, metavar="T1,T2",
                     help="CT durations to use as steps (default h/2,2h; '' for DT only)")
     sp.add_argument("--modes", default="CT+DT", choices=["CT+DT", "DT", "CT"],
@@ -354,6 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--max-solves", type=int, default=40, help="SDP budget per search (40)")
     sp.add_argument("--save", metavar="F", help="write the combined-rate certificate to F")
     sp.add_argument("--quiet", action="store_true", help="no progress line")
+    degree(sp, "2", "higher degrees raise each rate where they can")
     common(sp)
     sp.set_defaults(func=_cmd_rate)
 

@@ -1,113 +1,106 @@
-"""Decide one claim: ``certify(graph_set, h, rho_c=0, kappa=1)``.
+"""Decide one claim: ``certify(graph_set, h, rho_c=0, kappa=1, degree="auto")``.
 
-The answer is CERTIFIED (an exact certificate), DISPROVED (a mode that breaks the claim,
-checked exactly), or INCONCLUSIVE (neither, with the reason). The order is
+The answer is CERTIFIED (an exact certificate), DISPROVED (a mode or a switching cycle that
+breaks the claim, checked rigorously), or INCONCLUSIVE (neither, with the reason). The order
+is
 
 1. disproofs (a graph without spanning tree; a DT mode that does not converge at ``h``; a
    mode whose own decay is slower than the claimed rates),
-2. cheap candidates (``P = I`` and, for one digraph, the eigenvector and commuting
-   constructions), screened in floating point and then proved exactly,
-3. one well-centred SDP (maximise the margin ``t`` with ``P >= t I``, each LMI ``>= t I``,
-   ``trace P = n - 1``) whose ``P`` is rounded to rationals and proved exactly,
-4. when no CQLF is found: a short search for a switching cycle that does not converge
-   (:func:`lmicons.find_counterexample`, checked rigorously), which disproves the claim.
+2. the quadratic certificate, found the way :func:`lmicons.max_certified_h` finds one: the
+   closed-form candidates, then the same search engine (probe, scaled Dinkelbach steps with
+   jumps to each ``P``'s own level, solver retries), aimed at the claim - so a level the
+   search certifies is also certified here,
+3. when no certificate is proved: a search for a switching cycle that does not converge
+   (:func:`lmicons.find_counterexample`, deepening up to a work budget, checked rigorously),
+   which disproves the claim,
+4. then polynomial Lyapunov functions of degree 4, 6, 8 (``degree="auto"``, within the lifted
+   size budget of :mod:`lmicons.polysearch`), each proved exactly.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from fractions import Fraction
 
 import numpy as np
 
+from .bounds import analytic_bounds
 from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
 from .errors import ArgumentError
 from .exact import fraction_str, to_level
 from .falsify import find_counterexample
 from .graphs import GraphSet
 from .jsonio import now
+from .lift import lifted_size
 from .lmi import CQLFProblem, block_margins
+from .polysearch import DEFAULT_MAX_LIFTED, certify_at_degree, degree_plan
 from .quadratic import Certificate
 from .results import CertifyResult, Verdict
-from .search import Candidate, cheap_candidates
+from .search import (
+    Candidate,
+    _commuting_levels,
+    _Engine,
+    _Family,
+    _HFamily,
+    cheap_candidates,
+    own_h,
+    own_rates,
+)
 from .subspace import orthonormal_reduced
 from .verify import verify_lmis
 
 __all__ = ["certify"]
 
+#: work budget of the switching-cycle search in certify(): cycles examined (all lengths)
+CERTIFY_CYCLE_BUDGET = 200_000
+#: longest cycle certify() searches (the budget usually stops it first)
+CERTIFY_MAX_LENGTH = 32
+# SDP solves the quadratic search may spend on one claim
+_CLAIM_SOLVES = 16
+# the rate search aims this far (relative) above the claim
+_AIM = 2e-6
+# the consensus search runs with max_certified_h's default tolerance (the same trajectory)
+_SEARCH_RTOL = 1e-6
 
-def certify(
-    gs: GraphSet,
-    h: float | str | Fraction,
-    *,
-    rho_c: float | str | Fraction = 0,
-    kappa: float | str | Fraction = 1,
-    use_sdp: bool = True,
-    falsify: bool = True,
-    falsify_max_length: int = 8,
-) -> CertifyResult:
-    """Certify, disprove, or fail to decide consensus under arbitrary switching at ``h``.
 
-    Parameters
-    ----------
-    gs : GraphSet
-    h : float, str or Fraction
-        Sampling period, read exactly (``"0.4056"`` is 4056/10000; a float is read as the
-        decimal it prints as).
-    rho_c : float, str or Fraction
-        CT rate to certify (``dV/dt <= -2 rho_c V``); 0 asks for convergence only.
-    kappa : float, str or Fraction
-        DT factor to certify (``V(k+1) <= kappa V(k)``), ``0 < kappa <= 1``.
-    use_sdp : bool
-        Allow an SDP solve when the closed-form candidates do not suffice.
-    falsify : bool
-        When no CQLF is found, search switching cycles of up to ``falsify_max_length``
-        steps (DT maps and CT flows) for one that does not converge; a rigorously checked
-        one makes the answer DISPROVED (consensus, and so any rate claim, fails at ``h``).
-    falsify_max_length : int
+class _ClaimFamily(_Family):
+    """The claim ``(h, rho_c, kappa)`` as a level: ``theta = 1`` is the claim, ``theta`` scales
+    it (``rho = theta rho_c``, ``kappa^theta``) at fixed ``h``. A ``P``'s own level is the
+    largest ``theta`` it certifies."""
 
-    Returns
-    -------
-    CertifyResult
-        ``.verdict`` (:class:`Verdict`), ``.reason``, ``.margins``, and ``.certificate``
-        (CERTIFIED) or ``.disproof`` / ``.counterexample`` (DISPROVED).
+    name = "claim"
+    limit_basis = "claim"
 
-    Raises
-    ------
-    ArgumentError
-        ``h <= 0``, ``rho_c < 0``, ``kappa`` outside ``(0, 1]``, or not numbers.
+    def __init__(self, *args, h: float, rho: float, kappa: float, **kw) -> None:
+        super().__init__(*args, **kw)
+        self.h, self.rho, self.kappa = h, rho, kappa
 
-    Examples
-    --------
-    >>> gs = GraphSet.example("paper-example-1")
-    >>> r = certify(gs, "0.4056")
-    >>> r.verdict, r.certificate.h
-    (<Verdict.CERTIFIED: 'certified'>, Fraction(507, 1250))
-    >>> certify(gs, "0.82").verdict.name          # above h_nec = 0.811171
-    'DISPROVED'
-    >>> certify(GraphSet.example("path-3"), "0.6", kappa="0.16").verdict.name  # paper's k
-    'DISPROVED'
-    >>> r = certify(GraphSet.example("switching-chains-3"), "0.6")   # each mode: h_nec = 1
-    >>> r.verdict.name, r.counterexample.cycle
-    ('DISPROVED', (('DT', 'G1'), ('DT', 'G2')))
-    """
-    t0 = time.perf_counter()
-    hq = to_level(h, "h")
-    rq = to_level(rho_c, "rho_c", positive=False)
-    kq = to_level(kappa, "kappa")
-    if not kq <= 1:
-        raise ArgumentError(f"kappa must be in (0, 1], got {kappa!r}")
+    def value(self, P: np.ndarray) -> float:
+        if not own_h(P, self.lbars) > self.h:
+            return -math.inf
+        rho_P, kap_P = own_rates(P, self.lbars, self.h)
+        out = math.inf
+        if self.rho > 0:
+            out = min(out, rho_P / self.rho)
+        if self.kappa < 1:
+            out = min(out, math.log(kap_P) / math.log(self.kappa) if 0 < kap_P < 1
+                      else (math.inf if kap_P <= 0 else -math.inf))
+        return out
 
-    def result(verdict: Verdict, reason: str, **kw: object) -> CertifyResult:
-        return CertifyResult(verdict, reason, float(hq), float(rq), float(kq), hq, rq, kq,
-                             seconds=time.perf_counter() - t0, graph_set=gs.name, **kw)
+    def levels(self, theta: float) -> dict[str, float]:
+        return {"h": self.h, "rho": theta * self.rho, "kappa": self.kappa ** theta}
 
-    dis = spanning_tree_disproof(gs) or dt_mode_disproof(gs, hq)
-    if dis is None and (rq > 0 or kq < 1):
-        dis = rate_disproof(gs, hq, rq, kq)
-    if dis is not None:
-        return result(Verdict.DISPROVED, str(dis), disproof=dis)
+    def dlevels(self, theta: float) -> dict[str, float]:
+        return {"rho": self.rho,
+                "c": self.kappa ** theta * math.log(self.kappa) / self.h if self.kappa < 1
+                else 0.0}
 
+
+def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: bool
+               ) -> tuple[Certificate | None, str, dict[str, float], str, int, np.ndarray | None]:
+    """The quadratic certificate of a claim: closed forms, then the search engine aimed at
+    the claim. Returns (certificate, reason, margins, method, SDP calls, best P)."""
     lbars = list(orthonormal_reduced(gs))
     hf, rf, kf = float(hq), float(rq), float(kq)
     tried: list[tuple[Candidate, dict[str, float]]] = []
@@ -122,70 +115,228 @@ def certify(
             if res.valid:
                 cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in cand.rational()),
                                    method=cand.label, created=now())
-                return result(Verdict.CERTIFIED, f"{cand.label} proved exactly: {res.reason}",
-                              margins=margins, certificate=cert, check=res, method=cand.label)
+                return (cert, f"{cand.label} proved exactly: {res.reason}", margins,
+                        cand.label, 0, cand.P)
     best_cand, best_margins = max(tried, key=lambda cm: min(cm[1].values()))
     if not use_sdp:
-        return result(Verdict.INCONCLUSIVE,
-                      "no closed-form candidate works and SDP is disabled (use_sdp=False)",
-                      margins=best_margins, method=best_cand.label)
-
-    prob = CQLFProblem(lbars, ct=rq > 0, dt=True)
-    out = prob.solve(h=hf, rho=rf, kappa=kf)
-
-    notes: list[str] = []
-
-    def falsified(norm_P: np.ndarray | None, **kw: object) -> CertifyResult | None:
-        if not falsify:
-            return None
-        norm: object = "identity"
-        if norm_P is not None and np.all(np.isfinite(norm_P)):
-            w = np.linalg.eigvalsh(0.5 * (norm_P + norm_P.T))
-            if w[0] > 1e-10 * w[-1]:
-                norm = norm_P
-        f = find_counterexample(gs, hq, max_length=falsify_max_length, norm=norm)
-        if f.counterexample is None:
-            notes.append(f"; the switching-cycle search found no counterexample either "
-                         f"({f.products} cycles of up to {falsify_max_length} steps examined"
-                         + (", a floating-point candidate failed its rigorous check"
-                            if f.candidate is not None else "") + ")")
-            return None
-        return result(Verdict.DISPROVED,
-                      f"no CQLF, and consensus fails: {f.reason}",
-                      counterexample=f.counterexample, **kw)
-
-    if not out.accurate:
-        dis_r = falsified(None, margins=best_margins, method=best_cand.label,
-                          sdp_solves=out.calls)
-        if dis_r is not None:
-            return dis_r
-        return result(Verdict.INCONCLUSIVE,
-                      f"the SDP solver returned {out.status!r}: no usable candidate"
-                      + "".join(notes),
-                      margins=best_margins, method=best_cand.label, sdp_solves=out.calls)
-    assert out.P is not None and out.margin is not None
-    margins = block_margins(lbars, gs.graph_names, out.P, h=hf, rho=rf, kappa=kf)
+        return (None, "no closed-form candidate works and SDP is disabled (use_sdp=False)",
+                best_margins, best_cand.label, 0, None)
     label = "SDP (Clarabel, cvxpy)"
-    if out.margin <= 0:
-        dis_r = falsified(out.P, margins=margins, method=label, sdp_solves=out.calls)
-        if dis_r is not None:
-            return dis_r
-        return result(
-            Verdict.INCONCLUSIVE,
-            f"no common quadratic Lyapunov function found: the best SDP margin is "
-            f"t = {out.margin:.3e} <= 0 (Clarabel). Consensus may still hold (the CQLF test "
-            f"is only sufficient for directed switching sets)" + "".join(notes),
-            margins=margins, method=label, sdp_solves=out.calls)
-    cand = Candidate(label, out.P)
-    P_rat = cand.rational()
-    res = verify_lmis(gs, hq, rq, kq, P_rat)
-    if not res.valid:
-        return result(Verdict.INCONCLUSIVE,
-                      f"the solver's P (margin t = {out.margin:.3e}) failed the exact check: "
-                      f"{res.reason}", margins=margins, check=res, method=label,
-                      sdp_solves=out.calls)
-    cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in P_rat), method=label,
-                       created=now())
-    return result(Verdict.CERTIFIED,
-                  f"{label} at h = {fraction_str(hq)} proved exactly: {res.reason}",
-                  margins=margins, certificate=cert, check=res, method=label, sdp_solves=out.calls)
+    # 1. one well-centred SDP at the claim (P >= t I): enough far from the boundary
+    problem = CQLFProblem(lbars, ct=rq > 0, dt=True)
+    out = problem.solve(h=hf, rho=rf, kappa=kf)
+    calls = out.calls
+    if out.accurate and out.margin is not None and out.margin > 0:
+        P_rat = Candidate(label, out.P).rational()
+        res = verify_lmis(gs, hq, rq, kq, P_rat)
+        if res.valid:
+            cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in P_rat), method=label,
+                               created=now())
+            margins = block_margins(lbars, gs.graph_names, out.P, h=hf, rho=rf, kappa=kf)
+            return (cert, f"{label} at h = {fraction_str(hq)} proved exactly: {res.reason}",
+                    margins, label, calls, out.P)
+    # 2. the search engine: for consensus the very search of max_certified_h (same
+    # candidates, probe at h_nec, Dinkelbach chains, retries), stopped once a candidate's
+    # own level passes h; for rates the claim as a level (theta = 1 is the claim)
+    if rq == 0 and kq == 1:
+        limit = analytic_bounds(gs).h_nec
+        # a fresh model, as in max_certified_h (Clarabel's answers depend on its history)
+        fam: _Family = _HFamily(gs, lbars, lambda: CQLFProblem(lbars, ct=False, dt=True),
+                                limit=limit, base=0.0)
+        target = hf
+        eng = _Engine(fam, _SEARCH_RTOL, _CLAIM_SOLVES, [], None)
+        for cand in cheap_candidates(gs, h=_commuting_levels(limit, _SEARCH_RTOL)):
+            eng.add(cand)
+    else:
+        fam = _ClaimFamily(gs, lbars, lambda: problem, limit=1 + _AIM, base=0.0, h=hf, rho=rf,
+                           kappa=kf)
+        target = 1.0
+        eng = _Engine(fam, _AIM / 2, _CLAIM_SOLVES, [], None)
+        for cand, _ in tried:
+            eng.add(cand)
+    eng.stop_at = target
+    eng.run()
+    pool = sorted(eng.pool, key=lambda p: -p.theta)
+    eng.solves += calls
+    last = None
+    for pooled in pool[:6]:
+        if not pooled.theta >= target * (1 - 1e-9):
+            break
+        P_rat = pooled.cand.rational()
+        res = verify_lmis(gs, hq, rq, kq, P_rat)
+        last = res
+        if res.valid:
+            cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in P_rat),
+                               method=pooled.cand.label, created=now())
+            margins = block_margins(lbars, gs.graph_names, pooled.cand.P, h=hf, rho=rf,
+                                    kappa=kf)
+            return (cert, f"{pooled.cand.label} at h = {fraction_str(hq)} proved exactly: "
+                          f"{res.reason}", margins, pooled.cand.label, eng.solves,
+                    pooled.cand.P)
+    bestP = pool[0].cand.P if pool else None
+    margins = (block_margins(lbars, gs.graph_names, bestP, h=hf, rho=rf, kappa=kf)
+               if bestP is not None else best_margins)
+    if last is not None:
+        why = (f"the best candidate P reaches the claim numerically but failed the exact "
+               f"check: {last.reason}")
+    elif pool:
+        reach = pool[0].theta / target if target else pool[0].theta
+        what = "h" if (rq == 0 and kq == 1) else "of the claimed rates"
+        why = (f"no common quadratic Lyapunov function found: the best P reaches "
+               f"{reach:.6g} times the claimed {what} ({eng.solves} SDP solves)")
+    else:
+        why = f"no common quadratic Lyapunov function found ({eng.solves} SDP solves)"
+    if eng.hi_basis == "solver" and eng.hi < target:
+        why += (f"; Clarabel finds no CQLF for h >= {eng.hi:.10g} (a solver claim)"
+                if rq == 0 and kq == 1 else
+                f"; Clarabel finds no CQLF beyond {eng.hi:.6g} times the claimed rates "
+                "(a solver claim)")
+    return None, why, margins, label if pool else best_cand.label, eng.solves, bestP
+
+
+def certify(
+    gs: GraphSet,
+    h: float | str | Fraction,
+    *,
+    rho_c: float | str | Fraction = 0,
+    kappa: float | str | Fraction = 1,
+    use_sdp: bool = True,
+    falsify: bool = True,
+    falsify_max_length: int | None = None,
+    degree: int | str = "auto",
+) -> CertifyResult:
+    """Certify, disprove, or fail to decide consensus under arbitrary switching at ``h``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : float, str or Fraction
+        Sampling period, read exactly (``"0.4056"`` is 4056/10000; a float is read as the
+        decimal it prints as).
+    rho_c : float, str or Fraction
+        CT rate to certify (``|y| ~ exp(-rho_c t)``; for a quadratic ``V``,
+        ``dV/dt <= -2 rho_c V``); 0 asks for convergence only.
+    kappa : float, str or Fraction
+        DT factor to certify (for a quadratic ``V``, ``V(k+1) <= kappa V(k)``),
+        ``0 < kappa <= 1``.
+    use_sdp : bool
+        Allow SDP solves when the closed-form candidates do not suffice.
+    falsify : bool
+        When no certificate is found, search switching cycles (DT maps and CT flows) for one
+        that does not converge; a rigorously checked one makes the answer DISPROVED
+        (consensus, and so any rate claim, fails at ``h``).
+    falsify_max_length : int, optional
+        Longest cycle searched. Default: deepen up to :data:`CERTIFY_MAX_LENGTH` steps while
+        the cycles examined stay within :data:`CERTIFY_CYCLE_BUDGET` (200,000).
+    degree : "auto" or even int
+        Degree of the Lyapunov function ``V``. ``2``: quadratic only. ``4``, ``6``, ...:
+        exactly that degree (a polynomial SOS certificate). ``"auto"`` (default): quadratic
+        first, then (if neither a certificate nor a counterexample settles the claim) degrees
+        4, 6, 8 while the lifted size stays within
+        :data:`lmicons.polysearch.DEFAULT_MAX_LIFTED` (35).
+
+    Returns
+    -------
+    CertifyResult
+        ``.verdict`` (:class:`Verdict`), ``.reason``, ``.margins``, and ``.certificate``
+        (CERTIFIED: a :class:`lmicons.Certificate` or
+        :class:`lmicons.PolynomialCertificate`) or ``.disproof`` / ``.counterexample``
+        (DISPROVED).
+
+    Raises
+    ------
+    ArgumentError
+        ``h <= 0``, ``rho_c < 0``, ``kappa`` outside ``(0, 1]``, a bad ``degree``, or not
+        numbers.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("paper-example-1")
+    >>> r = certify(gs, "0.4056")
+    >>> r.verdict, r.certificate.h
+    (<Verdict.CERTIFIED: 'certified'>, Fraction(507, 1250))
+    >>> certify(gs, "0.82").verdict.name          # above h_nec = 0.811171
+    'DISPROVED'
+    >>> certify(GraphSet.example("path-3"), "0.6", kappa="0.16").verdict.name  # paper's k
+    'DISPROVED'
+    >>> r = certify(GraphSet.example("switching-chains-3"), "0.6")   # each mode: h_nec = 1
+    >>> r.verdict.name, r.counterexample.cycle
+    ('DISPROVED', (('DT', 'G1'), ('DT', 'G2')))
+    >>> pair = GraphSet.example("directed-switching-pair")   # no CQLF above h = 0.7507
+    >>> r = certify(pair, "0.79")
+    >>> r.verdict.name, r.certificate.degree
+    ('CERTIFIED', 4)
+    """
+    t0 = time.perf_counter()
+    hq = to_level(h, "h")
+    rq = to_level(rho_c, "rho_c", positive=False)
+    kq = to_level(kappa, "kappa")
+    if not kq <= 1:
+        raise ArgumentError(f"kappa must be in (0, 1], got {kappa!r}")
+    dmax, auto = degree_plan(degree)
+    if falsify_max_length is not None and (isinstance(falsify_max_length, bool) or not
+                                           isinstance(falsify_max_length, int)
+                                           or falsify_max_length < 1):
+        raise ArgumentError(f"falsify_max_length must be an integer >= 1, got "
+                            f"{falsify_max_length!r}")
+
+    def result(verdict: Verdict, reason: str, **kw: object) -> CertifyResult:
+        return CertifyResult(verdict, reason, float(hq), float(rq), float(kq), hq, rq, kq,
+                             seconds=time.perf_counter() - t0, graph_set=gs.name, **kw)
+
+    dis = spanning_tree_disproof(gs) or dt_mode_disproof(gs, hq)
+    if dis is None and (rq > 0 or kq < 1):
+        dis = rate_disproof(gs, hq, rq, kq)
+    if dis is not None:
+        return result(Verdict.DISPROVED, str(dis), disproof=dis)
+
+    solves = 0
+    notes: list[str] = []
+    margins: dict[str, float] = {}
+    method = ""
+    bestP = None
+    if auto or dmax == 1:
+        cert, why, margins, method, solves, bestP = _quadratic(gs, hq, rq, kq, use_sdp)
+        if cert is not None:
+            return result(Verdict.CERTIFIED, why, margins=margins, certificate=cert,
+                          check=cert.check(), method=method, sdp_solves=solves)
+        notes.append(why)
+    if falsify:
+        # pruning norm: the best P of the quadratic search, else the least-violating CQLF
+        # (one SDP, when SDPs are allowed), else the Euclidean norm
+        norm: object = "auto" if use_sdp else "identity"
+        if bestP is not None and np.all(np.isfinite(bestP)):
+            w = np.linalg.eigvalsh(0.5 * (bestP + bestP.T))
+            if w[0] > 1e-10 * w[-1]:
+                norm = bestP
+        length = falsify_max_length or CERTIFY_MAX_LENGTH
+        f = find_counterexample(gs, hq, max_length=length, norm=norm,
+                                max_products=CERTIFY_CYCLE_BUDGET)
+        if f.counterexample is not None:
+            return result(Verdict.DISPROVED, f"no certificate, and consensus fails: {f.reason}",
+                          counterexample=f.counterexample, margins=margins, method=method,
+                          sdp_solves=solves)
+        notes.append(f"the switching-cycle search found no counterexample either "
+                     f"({f.products} cycles of up to {f.searched_length} steps examined"
+                     + (", a floating-point candidate failed its rigorous check"
+                        if f.candidate is not None else "") + ")")
+    if use_sdp:
+        N = gs.n - 1
+        for d in range(2, dmax + 1) if auto else [dmax]:
+            M = lifted_size(N, d)
+            if auto and M > DEFAULT_MAX_LIFTED:
+                notes.append(f"degree {2 * d} not tried: lifted size {M} > "
+                             f"{DEFAULT_MAX_LIFTED}")
+                break
+            pc, why, calls, _ = certify_at_degree(gs, d, hq, rq, kq)
+            solves += calls
+            if pc is not None:
+                return result(Verdict.CERTIFIED, why, margins=margins, certificate=pc,
+                              check=pc.check(), method=pc.method, sdp_solves=solves)
+            notes.append(why)
+    reason = "; ".join(notes) if notes else "no certificate found"
+    if auto or dmax == 1:
+        reason += (". Consensus may still hold (Lyapunov certificates are only sufficient "
+                   "for directed switching sets)")
+    return result(Verdict.INCONCLUSIVE, reason, margins=margins, method=method,
+                  sdp_solves=solves)

@@ -48,7 +48,7 @@ from .results import FalsifyResult, Verdict
 from .subspace import orthonormal_reduced
 
 __all__ = ["GrowthSearch", "find_growing_product", "find_counterexample",
-           "smallest_falsified_h", "default_taus"]
+           "smallest_falsified_h", "default_taus", "MAX_LENGTH", "CYCLE_BUDGET"]
 
 # a product is extended while every prefix grows at least this much per letter (relative
 # to target): a hair below 1 so floating-point ties are kept.
@@ -58,6 +58,10 @@ _KEEP = 1.0 - 1e-9
 _SDP_NORM_MAX = 30
 # memory for one level's extended products (bytes); max_level is capped to stay within it
 _LEVEL_BYTES = 4e8
+#: find_counterexample's default longest cycle: the work budget usually ends the search first
+MAX_LENGTH = 64
+#: find_counterexample's default work budget, in cycles examined
+CYCLE_BUDGET = 200_000
 
 
 @dataclass(frozen=True)
@@ -84,11 +88,15 @@ class GrowthSearch:
     levels : int
         Lengths searched.
     exhaustive : bool
-        No level was truncated to ``max_level`` (or to the memory cap) and ``accept`` did not
-        stop the search.
+        No level was truncated to ``max_level`` (or to the memory cap), ``accept`` did not
+        stop the search and the work budget did not end it before ``max_length``.
     stopped : bool
         The ``accept`` callback stopped the search.
     seconds : float
+    covered : int
+        Every cycle of up to this many letters was examined (no level truncated up to it).
+    budget_hit : bool
+        ``max_products`` ended the search before ``max_length``.
     """
 
     words: tuple[tuple[int, ...], ...]
@@ -101,6 +109,8 @@ class GrowthSearch:
     exhaustive: bool
     stopped: bool
     seconds: float
+    covered: int = 0
+    budget_hit: bool = False
 
 
 def _spectral_radii(T: np.ndarray) -> np.ndarray:
@@ -120,6 +130,7 @@ def find_growing_product(
     max_level: int = 20000,
     max_candidates: int = 10,
     accept: Callable[[list[tuple[int, ...]], list[float]], bool] | None = None,
+    max_products: int | None = None,
 ) -> GrowthSearch:
     """Search products of ``matrices`` for one with spectral radius ``>= target``.
 
@@ -144,6 +155,10 @@ def find_growing_product(
     accept : callable, optional
         Called with each level's reaching products (best first) and their radii; returning
         True stops the search (e.g. after one was checked rigorously).
+    max_products : int, optional
+        Work budget: the search does not start a level whose products would take the total
+        examined beyond it (the search is then not exhaustive; ``covered`` says how far it
+        got). Default: no budget.
 
     Returns
     -------
@@ -216,7 +231,13 @@ def find_growing_product(
     best_growth, best_word = -1.0, (0,)
     found: list[tuple[float, tuple[int, ...]]] = []
     length = 0
+    covered = 0
+    budget_hit = False
     for length in range(1, int(max_length) + 1):
+        if length > 1 and max_products is not None and products + len(prods) * N > max_products:
+            budget_hit = True
+            length -= 1
+            break
         if length > 1:
             # extend every survivor by every letter: new product = letter @ old
             prods = np.einsum("aij,bjk->baik", letters, prods).reshape(-1, k, k)
@@ -244,6 +265,8 @@ def find_growing_product(
             if accept is not None and accept(level_words, level_radii):
                 stopped = True
                 break
+        if exhaustive:
+            covered = length
         alive = (mu > keep) & finite
         prods, words, mu = prods[alive], words[alive], mu[alive]
         if len(prods) > level_cap:
@@ -251,8 +274,10 @@ def find_growing_product(
             prods, words, mu = prods[top], words[top], mu[top]
             exhaustive = False
         if len(prods) == 0:
+            if exhaustive:
+                covered = int(max_length)  # no survivor: no longer cycle reaches the target
             break
-    exhaustive = exhaustive and not stopped
+    exhaustive = exhaustive and not stopped and not budget_hit
     upper: float | None = None
     if exhaustive:
         upper = max(keep, float(np.max(mu)) if len(mu) else 0.0, best_growth)
@@ -261,7 +286,7 @@ def find_growing_product(
         words=tuple(w for _, w in found), radii=tuple(r for r, _ in found),
         best_word=best_word, best_growth=best_growth, growth_upper=upper, products=products,
         levels=length, exhaustive=exhaustive, stopped=stopped,
-        seconds=time.perf_counter() - t0)
+        seconds=time.perf_counter() - t0, covered=covered, budget_hit=budget_hit)
 
 
 def default_taus(h: Fraction) -> tuple[Fraction, ...]:
@@ -331,12 +356,13 @@ def find_counterexample(
     gs: GraphSet,
     h: object,
     *,
-    max_length: int = 8,
+    max_length: int | None = None,
     taus: Sequence[object] | None = None,
     modes: str = "CT+DT",
     norm: Any = "auto",
     max_level: int = 20000,
     max_checks: int = 20,
+    max_products: int | None = None,
 ) -> FalsifyResult:
     """Search for a switching cycle that does not converge at ``h``, and check it.
 
@@ -345,8 +371,9 @@ def find_counterexample(
     gs : GraphSet
     h : rational-like
         Sampling period (> 0), read exactly (``"0.4056"``, ``Fraction``, float by repr).
-    max_length : int
-        Longest cycle searched (number of steps).
+    max_length : int, optional
+        Longest cycle searched (number of steps). Default :data:`MAX_LENGTH` (64): the search
+        deepens until the work budget ``max_products`` ends it.
     taus : sequence of rational-like, optional
         Durations of the CT flows ``expm(-Lbar_s tau)`` used as steps. Default
         :func:`default_taus` (``h/2`` and ``2h``); ``()`` searches DT steps only.
@@ -362,6 +389,10 @@ def find_counterexample(
         Products kept per length (beyond it the search is not exhaustive).
     max_checks : int
         Rigorous checks allowed in total (each candidate is one).
+    max_products : int, optional
+        Work budget in cycles examined (all lengths together); no new length is started
+        beyond it. Default :data:`CYCLE_BUDGET` (200,000 cycles: about 0.1-1 s at n <= 10).
+        ``searched_length`` in the result says how deep the search got.
 
     Returns
     -------
@@ -396,8 +427,14 @@ def find_counterexample(
     """
     t0 = time.perf_counter()
     hq = to_level(h, "h")
+    if max_length is None:
+        max_length = MAX_LENGTH
+    if max_products is None:
+        max_products = CYCLE_BUDGET
     if int(max_length) < 1:
         raise ArgumentError(f"max_length must be >= 1, got {max_length}")
+    if isinstance(max_products, bool) or int(max_products) < 1:
+        raise ArgumentError(f"max_products must be >= 1, got {max_products}")
     if int(max_level) < 1 or int(max_checks) < 1:
         raise ArgumentError(f"max_level and max_checks must be >= 1, got {max_level} and "
                             f"{max_checks}")
@@ -455,13 +492,16 @@ def find_counterexample(
     search = None
     if mats and not early:
         search = find_growing_product(mats, max_length=max_length, norm_P=P,
-                                      max_level=max_level, accept=accept)
+                                      max_level=max_level, accept=accept,
+                                      max_products=int(max_products))
     seconds = time.perf_counter() - t0
     common: dict[str, Any] = dict(
         graph_set=gs.name, h=float(hq), h_exact=hq, max_length=int(max_length), taus=tq,
         modes=modes_n, norm=norm_name,
         products=0 if search is None else search.products,
         checks=len(checks),
+        searched_length=0 if search is None else search.covered,
+        budget_hit=bool(search is not None and search.budget_hit),
         exhaustive=bool(search is not None and search.exhaustive and not budget_out[0]),
         growth_lower=0.0 if search is None else search.best_growth,
         growth_upper=None if search is None else search.growth_upper,
@@ -492,9 +532,14 @@ def find_counterexample(
                   f"spectral radius <= {search.growth_upper:.10g} < 1); other CT durations "
                   f"are not covered")
     else:
-        why = ("" if search.exhaustive else
-               " (not exhaustive: levels truncated or the check budget ran out)")
-        reason = (f"no cycle of up to {max_length} steps found that diverges{why}; best "
+        if search.budget_hit:
+            why = (f" (the work budget of {int(max_products)} cycles examined stopped the "
+                   f"search there)")
+        elif not search.exhaustive:
+            why = " (not exhaustive: levels truncated or the check budget ran out)"
+        else:
+            why = ""
+        reason = (f"no cycle of up to {search.covered} steps found that diverges{why}; best "
                   f"growth per step {search.best_growth:.10g}")
     return FalsifyResult(Verdict.INCONCLUSIVE, reason, **common)
 

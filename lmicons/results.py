@@ -26,10 +26,11 @@ from .jsonio import json_float
 
 if TYPE_CHECKING:  # pragma: no cover
     from .counterexample import Counterexample
+    from .polynomial import PolynomialCertificate
     from .quadratic import Certificate
     from .verify import CheckResult
 
-__all__ = ["Verdict", "Disproof", "SearchStep", "CertifyResult", "MaxHResult",
+__all__ = ["Verdict", "Disproof", "SearchStep", "CertifyResult", "DegreeStep", "MaxHResult",
            "DecayRateResult", "FalsifyResult"]
 
 
@@ -201,7 +202,7 @@ class CertifyResult:
     rho_c_exact: Fraction
     kappa_exact: Fraction
     margins: dict[str, float] = field(default_factory=dict)
-    certificate: Certificate | None = None
+    certificate: Certificate | PolynomialCertificate | None = None
     disproof: Disproof | None = None
     check: CheckResult | None = None
     method: str = ""
@@ -243,6 +244,56 @@ class CertifyResult:
 
 
 @dataclass(frozen=True)
+class DegreeStep:
+    """One rung of the degree ladder of :func:`lmicons.max_certified_h`.
+
+    Attributes
+    ----------
+    degree : int
+        Degree of ``V`` (2 is a CQLF).
+    lifted_size : int
+        Size ``M = C(n - 2 + d, d)`` of ``P`` and of every Gram matrix (``n - 1`` at degree 2).
+    h_lo : float or None
+        The largest ``h`` certified exactly at this degree (None: none above the lower
+        degree's, or not run).
+    h_hi : float or None
+        This degree's upper end as the search left it: the level where the solver found no
+        certificate of this degree (a claim about the method, not about consensus); at
+        degree 2 the CQLF bracket's ``h_hi``.
+    h_hi_proved : float or None
+        Degree 2 only: no CQLF exists above it (exact dual certificate), when proved.
+    bracket : float or None
+        Relative width ``(h_fals - h_lo) / h_fals`` of the bracket on the true limit after
+        this rung (best ``h_lo`` so far; None without ``h_fals``).
+    solves : int
+        SDP solver calls.
+    seconds : float
+    note : str
+        What happened (``"certified"``, ``"skipped: ..."``, the reason of a failure).
+
+    Examples
+    --------
+    >>> DegreeStep(4, 10, 0.7958, 0.79584, None, 0.0128, 8, 0.3, "certified").degree
+    4
+    """
+
+    degree: int
+    lifted_size: int
+    h_lo: float | None
+    h_hi: float | None
+    h_hi_proved: float | None
+    bracket: float | None
+    solves: int
+    seconds: float
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: getattr(self, k) for k in ("degree", "lifted_size", "h_lo", "h_hi",
+                                              "h_hi_proved", "bracket", "solves", "seconds",
+                                              "note")}
+
+
+@dataclass(frozen=True)
 class MaxHResult:
     """Result of :func:`lmicons.max_certified_h`.
 
@@ -252,17 +303,21 @@ class MaxHResult:
         CERTIFIED when ``h_lo`` carries an exact certificate; DISPROVED when no ``h`` works
         (a graph without spanning tree); INCONCLUSIVE otherwise.
     h_lo : float
-        Largest certified sampling period (exact value in ``certificate.h``); 0.0 if none.
-        The certificate also proves every ``h`` in ``(0, h_lo]``.
+        Largest certified sampling period, over every degree of the ladder (exact value in
+        ``certificate.h``); 0.0 if none. The certificate also proves every ``h`` in
+        ``(0, h_lo]``.
     h_hi : float
-        Upper end of the bracket: at and above ``h_hi`` consensus provably fails
-        (``h_hi_basis == "h_nec"``), or no CQLF exists, proved by an exact dual certificate
-        (``"no-cqlf"``), or the solver found no CQLF (``"solver"``, a claim).
+        Upper end of the certifying method's bracket (the degree of ``certificate``): at and
+        above ``h_hi`` consensus provably fails (``h_hi_basis == "h_nec"``), or no CQLF
+        exists, proved by an exact dual certificate (``"no-cqlf"``, degree 2), or the solver
+        found no certificate of that degree (``"solver"``, a claim about the method).
     h_hi_basis : str
     h_hi_proved : float
         The smallest proved upper end (``"h_nec"`` or ``"no-cqlf"``); equals ``h_hi`` unless
         the solver's claim is tighter than what could be proved (the solver's accuracy near
-        the boundary limits the dual proofs to about 1e-5 relative).
+        the boundary limits the dual proofs to about 1e-5 relative). When a polynomial
+        certificate beats the quadratic one this is ``h_nec``; the degree-2 rung of
+        ``ladder`` keeps the proved CQLF bound.
     h_hi_proved_basis : str
     no_cqlf_check : CheckResult or None
         The exact check of the dual certificate behind ``"no-cqlf"``.
@@ -280,12 +335,18 @@ class MaxHResult:
     paper_bound : float or None
     paper_theorem : str or None
     sdp_solves : int
-    certificate : Certificate or None
+    certificate : Certificate, PolynomialCertificate or None
+        The certificate of ``h_lo``: quadratic, or polynomial of degree ``degree``.
     trace : tuple of SearchStep
     reason : str
     rtol : float
     seconds : float
     disproof : Disproof or None
+    ladder : tuple of DegreeStep
+        One rung per degree tried (degree 2 first), with its ``h_lo``, bracket width, solves
+        and time; empty when only the CQLF was searched.
+    degree : int
+        Degree of ``certificate`` (2 for a CQLF).
 
     Examples
     --------
@@ -305,7 +366,7 @@ class MaxHResult:
     paper_bound: float | None
     paper_theorem: str | None
     sdp_solves: int
-    certificate: Certificate | None
+    certificate: Certificate | PolynomialCertificate | None
     trace: tuple[SearchStep, ...]
     reason: str
     rtol: float
@@ -320,6 +381,8 @@ class MaxHResult:
     falsify_searches: int = 0
     falsify_products: int = 0
     falsify_seconds: float = 0.0
+    ladder: tuple[DegreeStep, ...] = ()
+    degree: int = 2
 
     @property
     def gap(self) -> float:
@@ -356,11 +419,14 @@ class MaxHResult:
             "rtol": self.rtol, "seconds": self.seconds, "reason": self.reason,
             "disproof": None if self.disproof is None else self.disproof.to_dict(),
             "trace": [s.to_dict() for s in self.trace],
+            "degree": self.degree, "ladder": [r.to_dict() for r in self.ladder],
             "certificate": None if self.certificate is None else self.certificate.to_dict(),
         }
 
     def __str__(self) -> str:
-        names = {"h_nec": "consensus fails (h_nec), proved", "solver": "no CQLF (solver claim)",
+        method = "CQLF" if self.degree == 2 else f"degree-{self.degree} V"
+        names = {"h_nec": "consensus fails (h_nec), proved",
+                 "solver": f"no {method} (solver claim)",
                  "no-cqlf": "no CQLF, proved (dual certificate)", "none": "no h > 0 works"}
         basis = names.get(self.h_hi_basis, self.h_hi_basis)
         lines = [f"{self.verdict.name}: largest certified h for {self.graph_set}", ""]
@@ -396,6 +462,17 @@ class MaxHResult:
         lines.append(f"  time                      {self.seconds:.2f} s")
         if self.certificate is not None:
             lines.append(f"  certificate               {self.certificate.method}")
+        if len(self.ladder) > 1:
+            lines += ["", "  degree ladder (V of degree 2d; each rung starts from the one below):",
+                      f"    {'degree':>6}  {'lifted size':>11}  {'h_lo (certified)':>16}  "
+                      f"{'bracket width':>13}  {'solves':>6}  {'seconds':>7}"]
+            for r in self.ladder:
+                hl = "-" if r.h_lo is None else decimal_str(r.h_lo, up=False)
+                bw = "-" if r.bracket is None else f"{r.bracket:.2e}"
+                lines.append(f"    {r.degree:>6}  {r.lifted_size:>11}  {hl:>16}  {bw:>13}  "
+                             f"{r.solves:>6}  {r.seconds:>7.2f}"
+                             + ("" if r.h_lo is not None or not r.note else f"  ({r.note})"))
+            lines.append("")
         lines.append(f"  {self.reason}")
         return "\n".join(lines)
 
@@ -444,7 +521,7 @@ class DecayRateResult:
     rho_c_limit: float
     kappa_limit: float
     alpha_limit: float | None
-    certificate: Certificate | None
+    certificate: Certificate | PolynomialCertificate | None
     rho_c_certificate: Certificate | None
     kappa_certificate: Certificate | None
     sdp_solves: int
@@ -534,6 +611,10 @@ class FalsifyResult:
     counterexample : Counterexample or None
     candidate : tuple or None
         A cycle floating point says grows, whose rigorous check failed (INCONCLUSIVE).
+    searched_length : int
+        Every cycle of up to this many steps was examined (floating point).
+    budget_hit : bool
+        The work budget (cycles examined) ended the search before ``max_length``.
 
     Examples
     --------
@@ -563,6 +644,8 @@ class FalsifyResult:
     check: CycleCheck | None = None
     counterexample: Counterexample | None = None
     candidate: tuple | None = None
+    searched_length: int = 0
+    budget_hit: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         def cyc(c: tuple | None) -> Any:
@@ -572,7 +655,8 @@ class FalsifyResult:
             "h": fraction_str(self.h_exact), "max_length": self.max_length,
             "taus": [fraction_str(t) for t in self.taus], "modes": self.modes,
             "norm": self.norm, "products": self.products, "checks": self.checks,
-            "exhaustive": self.exhaustive, "growth_lower": json_float(self.growth_lower),
+            "exhaustive": self.exhaustive, "searched_length": self.searched_length,
+            "budget_hit": self.budget_hit, "growth_lower": json_float(self.growth_lower),
             "growth_upper": json_float(self.growth_upper),
             "best_cycle": cyc(self.best_cycle), "cycle": cyc(self.cycle),
             "candidate": cyc(self.candidate),
@@ -599,8 +683,10 @@ class FalsifyResult:
         taus = ", ".join(fraction_str(t) for t in self.taus) or "none"
         lines.append(f"  searched             cycles of <= {self.max_length} steps, modes "
                      f"{self.modes}, CT tau in {{{taus}}}, norm: {self.norm}")
-        lines.append(f"  cycles examined      {self.products}"
-                     + ("" if self.exhaustive else " (levels truncated)"))
+        lines.append(f"  cycles examined      {self.products}, every cycle of up to "
+                     f"{self.searched_length} steps"
+                     + ("" if self.exhaustive else
+                        " (work budget reached)" if self.budget_hit else " (levels truncated)"))
         lines.append(f"  rigorous checks      {self.checks}")
         lines.append(f"  time                 {self.seconds:.2f} s")
         lines.append(f"  {self.reason}")

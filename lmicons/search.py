@@ -55,6 +55,8 @@ from .falsify import smallest_falsified_h
 from .graphs import GraphSet
 from .jsonio import now
 from .lmi import CQLFProblem, SolveOutcome, lyapunov_terms
+from .polylmi import FORMS
+from .polysearch import climb_max_h, climb_rates, degree_plan
 from .quadratic import Certificate
 from .results import DecayRateResult, MaxHResult, SearchStep, Verdict
 from .subspace import helmert_basis, identity_rational, orth_to_rational, orthonormal_reduced
@@ -569,6 +571,7 @@ class _Engine:
         self.hi_basis = fam.limit_basis
         self.duals: list[tuple[float, tuple[np.ndarray, ...]]] = []
         self.solves = 0
+        self.stop_at: float | None = None   # stop once a candidate's own level exceeds it
 
     # bookkeeping
     @property
@@ -580,6 +583,8 @@ class _Engine:
 
     def close(self) -> bool:
         b = self.best
+        if b is not None and self.stop_at is not None and b.theta > self.stop_at:
+            return True   # certify(): a candidate reaches the claim, no need to go further
         return b is not None and self.hi - b.theta <= 0.5 * self.rtol * self._scale(self.hi)
 
     def log(self, kind: str, level: float, status: str, margin: float | None,
@@ -816,8 +821,14 @@ def max_certified_h(
     progress: Progress | None = None,
     falsify: bool = True,
     falsify_options: Mapping[str, Any] | None = None,
+    degree: int | str = "auto",
+    degree_options: Mapping[str, Any] | None = None,
 ) -> MaxHResult:
-    """The largest sampling period with an exact CQLF certificate, bracketed.
+    """The largest sampling period with an exact certificate, bracketed.
+
+    First the common quadratic Lyapunov function (CQLF) search, then (directed switching
+    sets, where the CQLF leaves a gap) the degree ladder: polynomial Lyapunov functions of
+    degree 4, 6, 8 with SOS certificates, each rung starting from the one below.
 
     Parameters
     ----------
@@ -837,18 +848,29 @@ def max_certified_h(
         Passed to :func:`lmicons.falsify.smallest_falsified_h` (``rtol`` default 1e-3,
         ``max_searches`` 12, and the search's ``max_length`` default 16, ``taus``, ...). The
         pruning norm defaults to the certificate's ``P``.
+    degree : "auto" or even int
+        Degree of the Lyapunov function. ``2``: the CQLF only. ``"auto"`` (default): climb to
+        degrees 4, 6, 8 while the bracket ``[h_lo, h_fals]`` (or ``[h_lo, h_nec]``) is wider
+        than ``degree_options["target"]`` (default 5e-3) and the lifted size
+        ``M = C(n - 2 + d, d)`` stays within ``degree_options["max_lifted_size"]`` (default
+        35: degree 8 up to 5 agents, 6 up to 6, 4 up to 8). An integer ``D``: every degree up to
+        ``D``, whatever the size.
+    degree_options : mapping, optional
+        ``target``, ``max_lifted_size``, ``time_budget`` (seconds of the ``"auto"`` ladder,
+        default 60), ``rtol`` (per degree, default 1e-4), ``max_solves`` (per degree, default
+        12), ``form`` (``"sos"``, default, or ``"plain"``).
 
     Returns
     -------
     MaxHResult
         ``h_lo`` with its exact certificate (which proves every ``h`` in ``(0, h_lo]``),
         ``h_hi`` and its basis, ``h_fals`` with its counterexample, ``h_nec``, the paper's
-        bound, the number of SDP solves and the trace.
+        bound, the degree ladder, the number of SDP solves and the trace.
 
     Raises
     ------
     ArgumentError
-        Bad ``rtol`` or ``max_solves``.
+        Bad ``rtol``, ``max_solves``, ``degree`` or options.
 
     Examples
     --------
@@ -874,13 +896,19 @@ def max_certified_h(
         v = (falsify_options or {}).get(key)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
             raise ArgumentError(f"falsify_options[{key!r}] must be an integer >= 1, got {v!r}")
+    dopts = _degree_options(degree, degree_options)
     b = analytic_bounds(gs)
     steps: list[SearchStep] = []
 
     def finish(r: MaxHResult) -> MaxHResult:
-        if not falsify:
-            return r
-        return _with_falsification(gs, r, t0, dict(falsify_options or {}), nec_up)
+        if falsify:
+            r = _with_falsification(gs, r, t0, dict(falsify_options or {}), nec_up)
+        if degree_plan(degree)[0] < 2 or max_solves == 0 or (
+                r.certificate is not None and r.gap <= rtol and r.h_hi_basis == "h_nec"):
+            return r        # the CQLF reaches h_nec: nothing above it to certify
+        upper = r.h_fals if r.h_fals is not None else nec_up
+        return climb_max_h(gs, r, degree=degree, upper=upper, nec_up=nec_up,
+                           progress=progress, **dopts)
 
     nod = spanning_tree_disproof(gs)
     if nod is not None:
@@ -891,10 +919,7 @@ def max_certified_h(
     fam = _HFamily(gs, lbars, lambda: CQLFProblem(lbars, ct=False, dt=True),
                    limit=b.h_nec, base=0.0)
     eng = _Engine(fam, rtol, max_solves, steps, progress)
-    # the commuting construction degenerates near h_nec for Jordan blocks: try a few levels
-    levels = sorted({b.h_nec * (1 - f) for f in (0.5 * rtol, 1e-4, 1e-3, 1e-2) if f >= 0.5 * rtol},
-                    reverse=True)
-    for cand in cheap_candidates(gs, h=levels):
+    for cand in cheap_candidates(gs, h=_commuting_levels(b.h_nec, rtol)):
         eng.add(cand)
     eng.run()
     if eng.hi_basis == "solver" and eng.best is not None:
@@ -953,6 +978,44 @@ def max_certified_h(
                              h_hi_proved_basis=proved_basis, no_cqlf_check=no_cqlf))
 
 
+def _commuting_levels(h_nec: float, rtol: float) -> list[float]:
+    """The levels at which the commuting construction is tried: it degenerates near
+    ``h_nec`` for Jordan blocks, so a few levels below it too."""
+    return sorted({h_nec * (1 - f) for f in (0.5 * rtol, 1e-4, 1e-3, 1e-2) if f >= 0.5 * rtol},
+                  reverse=True)
+
+
+def _degree_options(degree: int | str, options: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Validate ``degree`` and ``degree_options`` up front (one-line errors)."""
+    degree_plan(degree)
+    if options is not None and not isinstance(options, Mapping):
+        raise ArgumentError(f"degree_options must be a mapping, got {type(options).__name__}")
+    out = dict(options or {})
+    known = {"target", "max_lifted_size", "rtol", "max_solves", "form", "time_budget"}
+    unknown = sorted(set(out) - known)
+    if unknown:
+        raise ArgumentError(f"degree_options: unknown key(s) {', '.join(unknown)} "
+                            f"(known: {', '.join(sorted(known))})")
+    if "time_budget" in out:
+        v = out["time_budget"]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+            raise ArgumentError(f"degree_options['time_budget'] must be > 0 seconds, got {v!r}")
+    for key in ("target", "rtol"):
+        if key in out:
+            v = out[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < 1:
+                raise ArgumentError(f"degree_options[{key!r}] must be in (0, 1), got {v!r}")
+    for key in ("max_lifted_size", "max_solves"):
+        if key in out:
+            v = out[key]
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ArgumentError(f"degree_options[{key!r}] must be an integer >= 1, "
+                                    f"got {v!r}")
+    if "form" in out and out["form"] not in FORMS:
+        raise ArgumentError(f"degree_options['form'] must be one of {FORMS}, got {out['form']!r}")
+    return out
+
+
 def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
                         options: dict[str, Any], nec_up: float) -> MaxHResult:
     """Add ``h_fals`` (a checked counterexample) to a max-h result; ``nec_up`` is the
@@ -995,6 +1058,8 @@ def max_decay_rate(
     rtol: float = 1e-6,
     max_solves: int = 40,
     progress: Progress | None = None,
+    degree: int | str = 2,
+    degree_options: Mapping[str, Any] | None = None,
 ) -> DecayRateResult:
     """The best certified decay rates at a sampling period ``h``.
 
@@ -1012,6 +1077,14 @@ def max_decay_rate(
     max_solves : int
         SDP budget per search.
     progress : callable, optional
+    degree : "auto" or even int
+        Degree of ``V``: ``2`` (default) the CQLF; ``4``, ``6``, ...: also every degree up to
+        it, each rate raised where a polynomial ``V`` certifies more; ``"auto"``: degrees 4, 6,
+        8 while a rate is more than ``degree_options["target"]`` below its mode-wise limit and
+        the lifted size is within budget (as in :func:`max_certified_h`). Rates keep the
+        quadratic units (``|y| ~ exp(-rho_c t_c) kappa^(t_d / 2)``).
+    degree_options : mapping, optional
+        As in :func:`max_certified_h`.
 
     Returns
     -------
@@ -1041,6 +1114,7 @@ def max_decay_rate(
     hq = to_level(h, "h")
     rtol = _check_rtol(rtol)
     _check_budget(max_solves)
+    dopts = _degree_options(degree, degree_options)
     hf = float(hq)
     b = analytic_bounds(gs, hq)
     rho_lim, kap_lim, alpha_lim = b.rho_c_limit, b.kappa_limit, b.alpha_limit
@@ -1109,6 +1183,9 @@ def max_decay_rate(
         reason += (f"; {', '.join(short)} stayed more than rtol = {rtol:g} from the limit "
                    "(for directed switching sets the CQLF may be conservative; for a "
                    "non-diagonalizable L the supremum is not attained)")
-    return DecayRateResult(Verdict.CERTIFIED, hf, rho, kap, alpha, rho_lim, kap_lim, alpha_lim,
-                           ac, rc, kc, total, tuple(steps), reason, seconds, graph_set=gs.name,
-                           paper_rates=b.paper_rates)
+    out = DecayRateResult(Verdict.CERTIFIED, hf, rho, kap, alpha, rho_lim, kap_lim, alpha_lim,
+                          ac, rc, kc, total, tuple(steps), reason, seconds, graph_set=gs.name,
+                          paper_rates=b.paper_rates)
+    if degree_plan(degree)[0] >= 2 and max_solves > 0 and short:
+        out = climb_rates(gs, out, degree=degree, progress=progress, **dopts)
+    return out

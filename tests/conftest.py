@@ -205,8 +205,107 @@ def independent_check(graph_adjacency, h, rho_c, kappa, P) -> bool:
     return True
 
 
+def is_pd_elimination(M) -> bool:
+    """Exact positive definiteness by symmetric Gaussian elimination without pivoting over
+    the rationals: a symmetric matrix is positive definite iff every pivot is positive."""
+    a = as_fractions(M)
+    n = len(a)
+    if any(a[i][j] != a[j][i] for i in range(n) for j in range(n)):
+        return False
+    for c in range(n):
+        if a[c][c] <= 0:
+            return False
+        for r in range(c + 1, n):
+            f = a[r][c] / a[c][c]
+            if f:
+                for k in range(c, n):
+                    a[r][k] -= f * a[c][k]
+    return True
+
+
+def _poly_mul(p: dict, q: dict) -> dict:
+    out: dict = {}
+    for e1, c1 in p.items():
+        for e2, c2 in q.items():
+            e = tuple(a + b for a, b in zip(e1, e2, strict=True))
+            out[e] = out.get(e, Fraction(0)) + c1 * c2
+    return {e: c for e, c in out.items() if c != 0}
+
+
+def _poly_add(p: dict, q: dict, s: Fraction = Fraction(1)) -> dict:
+    out = dict(p)
+    for e, c in q.items():
+        out[e] = out.get(e, Fraction(0)) + s * c
+    return {e: c for e, c in out.items() if c != 0}
+
+
+def _gram_poly(G, mons) -> dict:
+    out: dict = {}
+    for a, al in enumerate(mons):
+        for b, be in enumerate(mons):
+            if G[a][b]:
+                e = tuple(x + y for x, y in zip(al, be, strict=True))
+                out[e] = out.get(e, Fraction(0)) + Fraction(G[a][b])
+    return {e: c for e, c in out.items() if c != 0}
+
+
+def independent_check_polynomial(cert) -> bool:
+    """Re-prove a polynomial certificate from scratch (dict polynomials over Fractions; no
+    lmicons code, no FLINT): the monomials are every monomial of degree d exactly once,
+    ``P > 0``, and for every condition the form ``m^T G m`` equals ``kappa^d V(y) -
+    V((I - h Lrat) y)`` (DT) or ``sum_i dV/dy_i (Lrat y)_i - 2 d rho_c V`` (CT), ``G > 0``;
+    a DT condition for every graph, and a CT one when ``rho_c > 0``."""
+    import itertools
+
+    d = cert.degree // 2
+    N = cert.graph_set.n - 1
+    mons = [tuple(m) for m in cert.monomials]
+    every = {tuple(sum(1 for i in c if i == j) for j in range(N))
+             for c in itertools.combinations_with_replacement(range(N), d)}
+    if len(mons) != len(every) or set(mons) != every:
+        return False
+    if not is_pd_elimination(cert.P):
+        return False
+    V = _gram_poly(cert.P, mons)
+    h, rho, kappa = Fraction(cert.h), Fraction(cert.rho_c), Fraction(cert.kappa)
+    conds = {(c.mode, c.graph): c for c in cert.conditions}
+    for name, A in zip(cert.graph_set.graph_names, cert.graph_set.adjacency, strict=True):
+        Lr = lrat_exact(laplacian_exact(A))
+        unit = [tuple(1 if k == i else 0 for k in range(N)) for i in range(N)]
+        Ly = [{unit[j]: Lr[i][j] for j in range(N) if Lr[i][j]} for i in range(N)]
+        for mode in ("DT", "CT"):
+            c = conds.get((mode, name))
+            if c is None:
+                if mode == "DT" or rho > 0:
+                    return False
+                continue
+            if mode == "DT":
+                Ay = [_poly_add({unit[i]: Fraction(1)}, Ly[i], -h) for i in range(N)]
+                VA: dict = {}
+                for e, coef in V.items():
+                    term = {(0,) * N: coef}
+                    for i, k in enumerate(e):
+                        for _ in range(k):
+                            term = _poly_mul(term, Ay[i])
+                    VA = _poly_add(VA, term)
+                target = _poly_add({e: kappa ** d * v for e, v in V.items()}, VA, Fraction(-1))
+            else:
+                target = {}
+                for i in range(N):
+                    dV = {tuple(k - (1 if j == i else 0) for j, k in enumerate(e)): coef * e[i]
+                          for e, coef in V.items() if e[i] > 0}
+                    target = _poly_add(target, _poly_mul(dV, Ly[i]))
+                target = _poly_add(target, V, -2 * d * rho)
+            if _gram_poly(c.gram, mons) != target or not is_pd_elimination(c.gram):
+                return False
+    return True
+
+
 def independent_check_certificate(cert) -> bool:
-    """:func:`independent_check` applied to an lmicons certificate's data."""
+    """:func:`independent_check` (quadratic) or :func:`independent_check_polynomial`
+    applied to an lmicons certificate's data."""
+    if hasattr(cert, "conditions"):
+        return independent_check_polynomial(cert)
     return independent_check(cert.graph_set.adjacency, cert.h, cert.rho_c, cert.kappa, cert.P)
 
 
@@ -420,4 +519,4 @@ def path3_kappa_certificate(example):
 @pytest.fixture(scope="session")
 def switching_pair_max_h(example):
     """``max_certified_h`` of the directed switching pair (SDP search), computed once."""
-    return lmicons.max_certified_h(example("directed-switching-pair"))
+    return lmicons.max_certified_h(example("directed-switching-pair"), degree=2)

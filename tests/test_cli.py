@@ -384,7 +384,8 @@ def test_max_h_reports_h_fals_and_saves_the_counterexample(tmp_path):
     code, data, _ = run_json("max-h", "directed-switching-pair", "--quiet")
     assert data["h_lo"] < data["h_fals"] < data["h_nec"]
     assert data["h_fals_exact"] == data["counterexample"]["h"]
-    code, data, _ = run_json("max-h", "directed-switching-pair", "--quiet", "--no-falsify")
+    code, data, _ = run_json("max-h", "directed-switching-pair", "--quiet", "--no-falsify",
+                             "--degree", "2")
     assert data["h_fals"] is None and data["counterexample"] is None
 
 

@@ -632,7 +632,7 @@ def certified_h(example, diverging_pair):
     out = {}
     for name in [*CERTIFIABLE, "diverging-pair"]:
         gs = diverging_pair if name == "diverging-pair" else example(name)
-        r = lmicons.max_certified_h(gs, falsify=False)
+        r = lmicons.max_certified_h(gs, falsify=False, degree=2)
         assert r.verdict is Verdict.CERTIFIED and r.h_fals is None and r.counterexample is None
         out[name] = (gs, r.certificate.h, r.h_lo)
     return out
@@ -728,7 +728,7 @@ def test_h_fals_directed_switching_pair(switching_pair_max_h, example):
 
 
 def test_h_fals_off_is_serializable(example):
-    r = lmicons.max_certified_h(example("directed-switching-pair"), falsify=False)
+    r = lmicons.max_certified_h(example("directed-switching-pair"), falsify=False, degree=2)
     assert r.h_fals is None and r.counterexample is None
     d = r.to_dict()
     json.dumps(d)

@@ -62,7 +62,8 @@ def test_bad_dual_inputs_are_invalid():
 
 @pytest.fixture(scope="module")
 def pair_result():
-    return lmicons.max_certified_h(lmicons.GraphSet.example("directed-switching-pair"))
+    return lmicons.max_certified_h(lmicons.GraphSet.example("directed-switching-pair"),
+                                   degree=2)
 
 
 def test_bracket_has_a_proved_upper_end(pair_result):
@@ -81,19 +82,22 @@ def test_bracket_has_a_proved_upper_end(pair_result):
 
 def test_no_primal_certificate_above_the_proved_end(pair_result):
     """The certificate's own P (any P, in fact) fails the exact LMI check at the proved end,
-    and certify() there is never CERTIFIED."""
+    and certify() with a quadratic V there is never CERTIFIED (a polynomial V may be: the
+    dual proof is about the CQLF method only)."""
     r = pair_result
     cert = r.certificate
     H = Fraction(r.h_hi_proved)
     assert not verify_lmis(cert.graph_set, H, Fraction(0), Fraction(1), cert.P).valid
-    assert lmicons.certify(cert.graph_set, H).verdict is not Verdict.CERTIFIED
+    assert lmicons.certify(cert.graph_set, H, degree=2).verdict is not Verdict.CERTIFIED
+    poly = lmicons.certify(cert.graph_set, H, degree=4)
+    assert poly.verdict is Verdict.CERTIFIED and poly.certificate.degree == 4
 
 
 def test_prove_no_cqlf_from_solver_duals_bounds_certify():
     """Duals from a solve just above the CQLF limit prove a bound H; certify() at H fails and
     certify() a little below the certified h_lo succeeds: the two proofs are consistent."""
     gs = lmicons.GraphSet.example("directed-switching-pair")
-    r = lmicons.max_certified_h(gs)
+    r = lmicons.max_certified_h(gs, degree=2)
     prob = lmicons.lmi.CQLFProblem(list(orthonormal_reduced(gs)), ct=False, dt=True)
     out = prob.solve(h=r.h_lo * 1.001, p_margin=False)
     assert out.accurate and out.margin < 0
@@ -101,8 +105,8 @@ def test_prove_no_cqlf_from_solver_duals_bounds_certify():
     assert bound is not None and r.h_lo < bound < r.h_lo * 1.001 * (1 + 1e-6)
     H, res = prove_no_cqlf(gs, bound, out.dt_duals, RTOL)
     assert H is not None and res.valid
-    assert lmicons.certify(gs, H).verdict is not Verdict.CERTIFIED
-    assert lmicons.certify(gs, Fraction(r.h_lo) * Fraction(999, 1000)).verdict is \
+    assert lmicons.certify(gs, H, degree=2).verdict is not Verdict.CERTIFIED
+    assert lmicons.certify(gs, Fraction(r.h_lo) * Fraction(999, 1000), degree=2).verdict is \
         Verdict.CERTIFIED
 
 
@@ -119,7 +123,7 @@ def test_dual_bound_is_valid_for_any_psd_multiplier():
     certified h_lo), for a set where the CQLF limit is interior."""
     gs = lmicons.GraphSet.example("directed-switching-pair")
     lbars = list(orthonormal_reduced(gs))
-    h_lo = lmicons.max_certified_h(gs).h_lo
+    h_lo = lmicons.max_certified_h(gs, degree=2).h_lo
     rng = np.random.default_rng(7)
     for _ in range(20):
         Zs = []

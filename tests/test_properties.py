@@ -98,7 +98,7 @@ def test_max_certified_h_is_sound(spec):
     (as a float rounded down), h_lo <= h_hi and h_lo < h_nec (numpy); undirected sets
     reach 2/lambda_n within rtol; no spanning tree means DISPROVED."""
     gs = spec.graph_set()
-    r = lmicons.max_certified_h(gs)
+    r = lmicons.max_certified_h(gs, degree=2)
     if not spec.all_spanning_trees():
         assert r.verdict is Verdict.DISPROVED and r.certificate is None
         return
@@ -131,7 +131,7 @@ def test_max_certified_h_agrees_with_certify_below_it(spec, t):
     """Below the certified h_lo a CQLF exists, so certify() at t * h_lo must not be
     DISPROVED, and is CERTIFIED."""
     gs = spec.graph_set()
-    r = lmicons.max_certified_h(gs)
+    r = lmicons.max_certified_h(gs, degree=2)
     assert r.verdict is Verdict.CERTIFIED
     h = rational_fraction_of(r.h_lo, t)
     c = lmicons.certify(gs, h)
@@ -157,7 +157,7 @@ def test_certified_rates_hold_along_simulated_trajectories(spec, t, seed):
     disagreement max(x) - min(x) shrinks as the combined-rate certificate guarantees."""
     gs = spec.graph_set()
     # below the CQLF limit (for directed switching sets it may be far below h_nec)
-    h = rational_fraction_of(lmicons.max_certified_h(gs).h_lo, t)
+    h = rational_fraction_of(lmicons.max_certified_h(gs, degree=2).h_lo, t)
     r = lmicons.max_decay_rate(gs, h)
     assert r.verdict is Verdict.CERTIFIED, r.reason
     rng = np.random.default_rng(seed)

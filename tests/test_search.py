@@ -162,7 +162,7 @@ def test_switching_pair_certificate_fails_just_above_h_hi(switching_pair_max_h):
 def test_switching_pair_no_cqlf_above_h_hi(switching_pair_max_h, example):
     """certify() agrees with the bracket: just above h_hi (0.1% above) no CQLF is found."""
     h = round(switching_pair_max_h.h_hi * 1.001, 6)
-    r = lmicons.certify(example("directed-switching-pair"), h)
+    r = lmicons.certify(example("directed-switching-pair"), h, degree=2)
     assert r.verdict is Verdict.INCONCLUSIVE
 
 
@@ -196,7 +196,8 @@ def test_max_h_disproved_without_spanning_tree(example):
 def test_max_h_progress_reports_every_step(example):
     """The progress callback sees exactly the steps of the trace, in order."""
     seen = []
-    r = max_certified_h(example("directed-switching-pair"), rtol=1e-4, progress=seen.append)
+    r = max_certified_h(example("directed-switching-pair"), rtol=1e-4, progress=seen.append,
+                          degree=2)
     assert [s.index for s in seen] == [s.index for s in r.trace]
     assert all(isinstance(s, lmicons.SearchStep) for s in seen)
     assert any(s.kind == "exact-check" and s.status == "valid" for s in r.trace)
@@ -254,7 +255,7 @@ def test_max_solves_zero_means_no_sdp(example):
 @pytest.mark.parametrize("budget", [1, 2, 5])
 def test_max_certified_h_respects_a_positive_budget(example, budget):
     """A positive budget bounds the number of SDP solves of max_certified_h."""
-    r = max_certified_h(example("directed-switching-pair"), max_solves=budget)
+    r = max_certified_h(example("directed-switching-pair"), max_solves=budget, degree=2)
     assert r.sdp_solves <= budget
     assert r.verdict is Verdict.CERTIFIED
     assert_valid_certificate(r.certificate)
@@ -362,7 +363,7 @@ def test_search_recovers_from_an_ill_conditioned_probe():
     """max_certified_h certifies an h when certify() does at a small h (here h = 0.01)."""
     gs = GraphSet.from_adjacency(ILL_CONDITIONED_PROBE)
     assert lmicons.certify(gs, "0.01").verdict is Verdict.CERTIFIED
-    r = max_certified_h(gs)
+    r = max_certified_h(gs, degree=2)
     assert r.verdict is Verdict.CERTIFIED
     assert r.certificate.check().valid
     assert r.h_lo >= 0.01

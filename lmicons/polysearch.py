@@ -1,0 +1,719 @@
+"""Polynomial (SOS) Lyapunov certificates: searches and exact rounding.
+
+At one degree ``2 d`` (:class:`DegreeSetup`):
+
+* :meth:`DegreeSetup.solve` - one SDP of :class:`lmicons.polylmi.PolynomialProblem`;
+* the own level of a solve: the largest ``h`` (or rate) its ``P`` (with its Gram matrices'
+  null parts, which stay valid at every level) still makes numerically positive: the jump of
+  docs/DESIGN.md section 4, now by a scan, since the conditions are polynomial in ``h``;
+* :meth:`DegreeSetup.exact` - the proof: ``P`` and every Gram matrix are moved to the rational
+  basis ``y_i = x_i - x_n``, rounded to rationals, each Gram matrix is projected exactly onto
+  the identity it must satisfy (:func:`lmicons.lift.project_gram`, Peyrl and Parrilo), and
+  :func:`lmicons.polynomial.verify_polynomial` decides.
+
+:func:`search_at_degree` (and :func:`max_h_at_degree`) searches the largest certified ``h``
+(or rate) at one degree, from a level that
+a lower degree already certified (``V^k`` is a degree-``2dk`` certificate, so the ladder never
+goes down); :func:`certify_at_degree` decides one claim. Solver statuses other than
+``optimal`` never bound the search, but their candidates still go to the exact check: only
+the check decides.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+
+import flint
+import numpy as np
+
+from .exact import dyadic_symmetric_matrix, float_below, fmpq_matrix, identity, round_down
+from .graphs import GraphSet
+from .jsonio import now
+from .lift import gram_coefficients, lift, lift_derivation, lifted_size, monomials, project_gram
+from .polylmi import PolynomialProblem, PolySolveOutcome
+from .polynomial import Condition, PolynomialCertificate, rational_basis_lift, verify_polynomial
+from .results import SearchStep
+from .subspace import orthonormal_reduced, rational_reduced
+from .verify import CheckResult
+
+__all__ = ["DegreeSetup", "DegreeSearch", "Level", "search_at_degree", "max_h_at_degree",
+           "certify_at_degree", "climb_max_h", "degree_plan"]
+
+Log = Callable[[str, float, str, float | None, float | None, float, str], None]
+
+# a solve with a margin above this is a candidate; below _INFEASIBLE (accurate) bounds h
+_FEASIBLE = 1e-9
+_INFEASIBLE = -1e-8
+# numerical positivity used by the own-level scan (scaled units, trace P = M)
+_POSITIVE = 1e-10
+
+
+def _frac(x: flint.fmpq) -> Fraction:
+    return Fraction(int(x.p), int(x.q))
+
+
+class DegreeSetup:
+    """A graph set at one degree ``2 d``: the SDP, the basis change and the exact data.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    d : int
+        Half the degree, ``d >= 1``.
+    form : {"sos", "plain"}
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> setup = DegreeSetup(GraphSet.example("directed-switching-pair"), 2)
+    >>> setup.M, setup.problem.K
+    (10, 35)
+    """
+
+    def __init__(self, gs: GraphSet, d: int, form: str = "sos") -> None:
+        self.gs, self.d, self.form = gs, d, form
+        self.N = gs.n - 1
+        self.M = lifted_size(self.N, d)
+        self._problem: PolynomialProblem | None = None
+        self._T: np.ndarray | None = None
+        self._D: list[flint.fmpq_mat] | None = None
+        self.solves = 0
+
+    @property
+    def problem(self) -> PolynomialProblem:
+        if self._problem is None:
+            self._problem = PolynomialProblem(orthonormal_reduced(self.gs), self.gs.graph_names,
+                                              self.d, ct=True, form=self.form)
+        return self._problem
+
+    def solve(self, h: float, rho: float = 0.0, kappa: float = 1.0, max_calls: int = 2
+              ) -> PolySolveOutcome:
+        out = self.problem.solve(h=h, rho=rho, kappa=kappa, max_calls=max_calls)
+        self.solves += out.calls
+        return out
+
+    def min_eig(self, out: PolySolveOutcome, h: float, rho: float = 0.0, kappa: float = 1.0
+                ) -> float:
+        """Smallest eigenvalue over ``P`` and every Gram matrix at the given levels."""
+        assert out.P is not None
+        vals = [np.linalg.eigvalsh(out.P)[0]]
+        for G in self.problem.grams(out, h=h, rho=rho, kappa=kappa).values():
+            vals.append(np.linalg.eigvalsh(G)[0])
+        return float(min(vals))
+
+    # -- the proof
+    @property
+    def T(self) -> np.ndarray:
+        if self._T is None:
+            self._T = rational_basis_lift(self.gs.n, self.d)
+        return self._T
+
+    def _derivations(self) -> list[flint.fmpq_mat]:
+        if self._D is None:
+            self._D = [lift_derivation(L, self.d) for L in rational_reduced(self.gs)]
+        return self._D
+
+    def exact(self, out: PolySolveOutcome, h: Fraction, rho: Fraction = Fraction(0),
+              kappa: Fraction = Fraction(1), method: str = "SOS (Clarabel, cvxpy)"
+              ) -> tuple[PolynomialCertificate | None, CheckResult]:
+        """Round a solve to an exact certificate at ``(h, rho, kappa)`` and check it.
+
+        ``P`` and the Gram matrices (at these levels) move to the rational basis, are rounded
+        to 52-bit dyadic rationals, each Gram matrix is projected exactly onto its identity,
+        and :func:`lmicons.polynomial.verify_polynomial` decides.
+
+        Returns
+        -------
+        (PolynomialCertificate or None, CheckResult)
+        """
+        assert out.P is not None
+        prob, T, d = self.problem, self.T, self.d
+        hf, rf, kf = float(h), float(rho), float(kappa)
+        grams = prob.grams(out, h=hf, rho=rf, kappa=kf)
+        P_rat = T.T @ out.P @ T
+        scale = 1.0 / float(np.max(np.abs(P_rat)))
+        Pq = fmpq_matrix(dyadic_symmetric_matrix(scale * P_rat))
+        hq = flint.fmpq(h.numerator, h.denominator)
+        rq = flint.fmpq(rho.numerator, rho.denominator)
+        kq = flint.fmpq(kappa.numerator, kappa.denominator)
+        eye = identity(self.N)
+        conditions = []
+        for s, (name, Lr) in enumerate(zip(self.gs.graph_names, rational_reduced(self.gs),
+                                           strict=True)):
+            for mode in ("DT", "CT"):
+                key = f"{mode} {name}"
+                if key not in grams:
+                    continue
+                if mode == "DT":
+                    A = lift(eye - hq * Lr, d)
+                    Q = kq ** d * Pq - A.transpose() * Pq * A
+                    factor = hf * prob.sigma          # the model's DT condition is / (sigma h)
+                else:
+                    D = self._derivations()[s]
+                    Q = D.transpose() * Pq + Pq * D - (2 * d * rq) * Pq
+                    factor = prob.sigma               # ... and its CT condition / sigma
+                G = scale * factor * (T.T @ grams[key] @ T)
+                Gq = fmpq_matrix(dyadic_symmetric_matrix(G))
+                Gq = project_gram(Gq, gram_coefficients(Q, self.N, d), self.N, d)
+                conditions.append(Condition(mode, name, tuple(tuple(_frac(v) for v in row)
+                                                              for row in Gq.tolist())))
+        P_frac = tuple(tuple(_frac(v) for v in row) for row in Pq.tolist())
+        res = verify_polynomial(self.gs, h, rho, kappa, 2 * d, monomials(self.N, d), P_frac,
+                                conditions)
+        if not res.valid:
+            return None, res
+        return PolynomialCertificate(self.gs, h, rho, kappa, d, P_frac, tuple(conditions),
+                                     method=f"{method}, degree {2 * d}, {self.form} form",
+                                     created=now()), res
+
+
+@dataclass(frozen=True)
+class DegreeSearch:
+    """What :func:`max_h_at_degree` found at one degree.
+
+    Attributes
+    ----------
+    degree : int
+    lifted_size : int
+        ``M``, the size of every Gram matrix.
+    certificate : PolynomialCertificate or None
+        The best exactly checked certificate of this degree (None if none beat ``lo``).
+    h_lo : float or None
+        Its ``h`` (rounded down).
+    h_hi : float or None
+        The smallest ``h`` where an accurate solve found no certificate of this degree
+        (a solver claim about the method, not about consensus).
+    solves : int
+    seconds : float
+    reason : str
+    """
+
+    degree: int
+    lifted_size: int
+    certificate: PolynomialCertificate | None
+    h_lo: float | None
+    h_hi: float | None
+    solves: int
+    seconds: float
+    reason: str
+
+
+class Level:
+    """A one-parameter family of claims searched at one degree: ``theta -> (h, rho, kappa)``.
+
+    ``kind`` is ``"h"`` (consensus, rates 0), ``"rho_c"`` (CT rate at fixed ``h``),
+    ``"kappa"`` (DT factor at fixed ``h``, searched as ``theta = -ln(kappa) / 2``) or
+    ``"alpha"`` (both, ``rho = theta``, ``kappa = exp(-2 theta)``).
+
+    Examples
+    --------
+    >>> Level("alpha", h=Fraction(1, 2)).floats(0.1)
+    (0.5, 0.1, 0.8187307530779818)
+    """
+
+    def __init__(self, kind: str, h: Fraction | None = None) -> None:
+        if kind not in ("h", "rho_c", "kappa", "alpha") or (kind != "h" and h is None):
+            raise ValueError(f"bad level {kind!r}")
+        self.kind, self.h = kind, h
+
+    def floats(self, theta: float) -> tuple[float, float, float]:
+        if self.kind == "h":
+            return theta, 0.0, 1.0
+        h = float(self.h)
+        if self.kind == "rho_c":
+            return h, theta, 1.0
+        if self.kind == "kappa":
+            return h, 0.0, math.exp(-2 * theta)
+        return h, theta, math.exp(-2 * theta)
+
+    def exact(self, theta: float) -> tuple[Fraction, Fraction, Fraction]:
+        """Rational levels for ``theta``, rounded in the safe direction (``h`` and ``rho``
+        down, ``kappa`` up)."""
+        from .exact import round_up  # noqa: PLC0415
+
+        if self.kind == "h":
+            return round_down(theta), Fraction(0), Fraction(1)
+        rho = max(Fraction(0), round_down(theta)) if self.kind in ("rho_c", "alpha") \
+            else Fraction(0)
+        kap = min(Fraction(1), round_up(math.exp(-2 * theta), 15)) \
+            if self.kind in ("kappa", "alpha") else Fraction(1)
+        return self.h, rho, kap
+
+    def value(self, h: Fraction, rho: Fraction, kappa: Fraction) -> float:
+        """The level a rational claim stands for."""
+        if self.kind == "h":
+            return float(h)
+        if self.kind == "rho_c":
+            return float(rho)
+        dt = -0.5 * math.log(float(kappa)) if kappa < 1 else 0.0
+        return dt if self.kind == "kappa" else min(float(rho), dt)
+
+
+def _own_level(setup: DegreeSetup, out: PolySolveOutcome, level: Level, start: float,
+               hi: float) -> float:
+    """The largest ``theta <= hi`` found, scanning up from ``start``, at which the solve's
+    ``P`` and null parts stay numerically positive definite (``-inf`` if not at ``start``)."""
+    def ok(theta: float) -> bool:
+        return setup.min_eig(out, *level.floats(theta)) > _POSITIVE
+
+    if not ok(start):
+        return -math.inf
+    good, step = start, max(1e-6 * abs(start), 1e-12)
+    bad = None
+    while good + step < hi:
+        if ok(good + step):
+            good += step
+            step *= 4
+        else:
+            bad = good + step
+            break
+    if bad is None:
+        if ok(hi):
+            return hi
+        bad = hi
+    for _ in range(40):
+        if bad - good <= 1e-10 * max(abs(bad), 1e-12):
+            break
+        mid = 0.5 * (good + bad)
+        if ok(mid):
+            good = mid
+        else:
+            bad = mid
+    return good
+
+
+def search_at_degree(gs: GraphSet, d: int, level: Level, lo: float, hi: float, *,
+                     rtol: float = 1e-4, max_solves: int = 12, form: str = "sos",
+                     progress: Callable[[SearchStep], None] | None = None,
+                     steps: list[SearchStep] | None = None,
+                     deadline: float | None = None) -> DegreeSearch:
+    """The largest level in ``(lo, hi)`` with an exact polynomial certificate of degree ``2 d``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    d : int
+        Half the degree (``d >= 2``; ``d = 1`` is the CQLF of :mod:`lmicons.search`).
+    level : Level
+        What is searched: ``h``, or a rate at fixed ``h``.
+    lo : float
+        A level already certified (by a lower degree); the search only looks above it.
+    hi : float
+        An upper end (``h_fals`` or ``h_nec`` for ``h``; the mode-wise limit for a rate).
+    rtol : float
+        Stop when the bracket of this degree is narrower than ``rtol`` relative.
+    max_solves : int
+        SDP budget.
+    form : {"sos", "plain"}
+    progress : callable, optional
+        Called with every :class:`SearchStep`.
+    steps : list, optional
+        The trace is appended here.
+    deadline : float, optional
+        ``time.perf_counter()`` value after which no new solve is started (the best
+        candidate so far is still proved).
+
+    Returns
+    -------
+    DegreeSearch
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> r = search_at_degree(GraphSet.example("directed-switching-pair"), 2, Level("h"),
+    ...                      0.7506, 0.8062, rtol=1e-3)
+    >>> r.degree, r.certificate.check().valid, 0.79 < r.h_lo < 0.7962
+    (4, True, True)
+
+    Notes
+    -----
+    Each step solves the margin problem at a trial level (midpoint, then the secant of the
+    margins with the Illinois correction), jumps to the new ``P``'s own level (a scan: the
+    conditions are polynomial in ``h``, and the Gram matrices' null parts stay valid at every
+    level), and stops when ``(hi - lo) / hi <= rtol`` or the budget is spent. The best
+    candidates are then rounded and proved (:meth:`DegreeSetup.exact`). Cost per solve on
+    5 agents, m = 2: about 0.03 s at degree 4, 0.3-0.5 s at degree 6, 8-20 s at degree 8.
+    """
+    t0 = time.perf_counter()
+    setup = DegreeSetup(gs, d, form)
+    trace = steps if steps is not None else []
+    tag = f"[{level.kind}, degree {2 * d}]"
+    best, top = lo, hi
+
+    def log(kind: str, lev: float, status: str, margin: float | None, own: float | None,
+            secs: float, note: str = "") -> None:
+        step = SearchStep(len(trace) + 1, kind, lev, status, margin, own, best, top, secs,
+                          (tag + " " + note).strip())
+        trace.append(step)
+        if progress is not None:
+            progress(step)
+
+    def scale(x: float) -> float:
+        return max(abs(x), 1e-12)
+
+    pool: list[tuple[float, float, PolySolveOutcome]] = []   # (own level, solve level, out)
+    pos: tuple[float, float] | None = None                   # (level, margin > 0)
+    neg: tuple[float, float] | None = None                   # (level, margin < 0), lowest
+    claim: float | None = None
+    side = ""  # which end the last step moved (Illinois: halve the other end's weight)
+    while setup.solves < max_solves and (top - best) > rtol * scale(top):
+        if deadline is not None and setup.solves and time.perf_counter() > deadline:
+            break
+        width = top - best
+        theta = best + 0.5 * width
+        if pos is not None and neg is not None and pos[1] > 0 > neg[1]:
+            guess = pos[0] + (neg[0] - pos[0]) * pos[1] / (pos[1] - neg[1])
+            theta = min(max(guess, best + 0.05 * width), top - 0.05 * width)
+        h, rho, kap = level.floats(theta)
+        out = setup.problem.solve(h=h, rho=rho, kappa=kap,
+                                  max_calls=min(2, max_solves - setup.solves))
+        setup.solves += out.calls
+        own = None
+        if out.P is not None and out.margin is not None and out.margin > _FEASIBLE:
+            own = _own_level(setup, out, level, theta, top)
+            if math.isfinite(own):
+                pool.append((own, theta, out))
+                best = max(best, own)
+                if out.accurate:
+                    pos = (theta, out.margin)
+                    if side == "pos" and neg is not None:
+                        neg = (neg[0], 0.5 * neg[1])
+                    side = "pos"
+            else:
+                own = None
+        if out.accurate and out.margin is not None and out.margin < _FEASIBLE and own is None:
+            # no certificate of this degree at theta (a solver claim): it bounds this degree
+            top = min(top, theta)
+            claim = top
+            if neg is None or theta < neg[0]:
+                neg = (theta, out.margin)
+            if side == "neg" and pos is not None:
+                pos = (pos[0], 0.5 * pos[1])
+            side = "neg"
+        elif not out.accurate and own is None:
+            top = min(top, theta)          # no information: do not look above it again
+        log("sos" if form == "sos" else "plain-lift", theta, out.status, out.margin, own,
+            out.seconds)
+    cert: PolynomialCertificate | None = None
+    last: CheckResult | None = None
+    for own, at, out in sorted(pool, key=lambda p: -p[0])[:3]:
+        tried = set()
+        for theta in [own - s * scale(own) for s in (rtol / 20, rtol / 5, rtol / 2)] + [at]:
+            hq, rq, kq = level.exact(theta)
+            if not level.value(hq, rq, kq) > lo or (hq, rq, kq) in tried:
+                continue
+            tried.add((hq, rq, kq))
+            c, res = setup.exact(out, hq, rq, kq)
+            last = res
+            log("exact-check", level.value(hq, rq, kq), "valid" if res.valid else "invalid",
+                None, None, res.seconds, "" if res.valid else res.reason)
+            if c is not None:
+                cert = c
+                break
+        if cert is not None:
+            break
+    seconds = time.perf_counter() - t0
+    if cert is None:
+        why = ("no solve found a certificate above the lower degree's" if not pool else
+               f"no candidate survived the exact check ({last.reason if last else 'none'})")
+        return DegreeSearch(2 * d, setup.M, None, None, claim, setup.solves, seconds, why)
+    got = level.value(cert.h, cert.rho_c, cert.kappa)
+    if level.kind == "h":
+        got = float_below(cert.h)
+    return DegreeSearch(2 * d, setup.M, cert, got, claim, setup.solves, seconds,
+                        f"certified {level.kind} = {got:.10g} exactly ({setup.solves} solves)")
+
+
+def max_h_at_degree(gs: GraphSet, d: int, lo: float, hi: float, **kw) -> DegreeSearch:
+    """:func:`search_at_degree` for ``h`` (consensus under arbitrary switching).
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> r = max_h_at_degree(GraphSet.example("directed-switching-pair"), 3, 0.7957, 0.8062,
+    ...                     rtol=1e-3)
+    >>> r.degree, r.lifted_size, 0.801 < r.h_lo < 0.8024
+    (6, 20, True)
+    """
+    return search_at_degree(gs, d, Level("h"), lo, hi, **kw)
+
+
+def certify_at_degree(gs: GraphSet, d: int, h: Fraction, rho: Fraction = Fraction(0),
+                      kappa: Fraction = Fraction(1), form: str = "sos"
+                      ) -> tuple[PolynomialCertificate | None, str, int, float | None]:
+    """Decide one claim with a polynomial ``V`` of degree ``2 d``: one SDP, then the exact check.
+
+    Returns
+    -------
+    (PolynomialCertificate or None, str, int, float or None)
+        The certificate (None if none was proved), the reason, SDP solver calls, and the
+        solve's margin.
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> cert, why, calls, t = certify_at_degree(GraphSet.example("directed-switching-pair"),
+    ...                                         2, Fraction(79, 100))
+    >>> cert.degree, cert.check().valid
+    (4, True)
+    """
+    setup = DegreeSetup(gs, d, form)
+    out = setup.solve(float(h), float(rho), float(kappa))
+    if out.P is None or out.margin is None:
+        return None, f"the SDP solver returned {out.status!r} (degree {2 * d})", \
+            setup.solves, None
+    if out.margin <= _FEASIBLE:
+        return None, (f"no polynomial Lyapunov function of degree {2 * d} found: the best "
+                      f"margin is t = {out.margin:.3e} ({out.status})"), setup.solves, out.margin
+    cert, res = setup.exact(out, h, rho, kappa)
+    if cert is None:
+        return None, (f"the solver's degree-{2 * d} candidate (margin {out.margin:.3e}, "
+                      f"{out.status}) failed the exact check: {res.reason}"), \
+            setup.solves, out.margin
+    return cert, f"{cert.method} proved exactly: {res.reason}", setup.solves, out.margin
+
+
+# ---------------------------------------------------------------------------- the ladder
+#: Default of ``degree="auto"``: climb while the bracket ``[h_lo, h_fals]`` is wider than this
+DEFAULT_TARGET = 5e-3
+#: ... and while the lifted size ``M = C(n - 2 + d, d)`` stays within this (M = 35: degree 8 at
+#: 5 agents, 6 at 6 agents, 4 up to 8 agents; one SOS solve then takes about 0.4 s at
+#: degree 6 / 5 agents and 10-20 s at degree 8 / 5 agents on 2 cores).
+DEFAULT_MAX_LIFTED = 35
+#: the highest degree "auto" climbs to
+AUTO_MAX_DEGREE = 8
+#: ... and no new solve of the ladder starts after this many seconds (the rung in progress
+#: still proves its best candidate)
+DEFAULT_TIME_BUDGET = 60.0
+
+
+def degree_plan(degree: int | str) -> tuple[int, bool]:
+    """``(highest half-degree, auto)`` for a ``degree`` argument (``"auto"``, 2, 4, 6, 8, ...).
+
+    Raises
+    ------
+    ArgumentError
+        Not ``"auto"`` or an even integer >= 2.
+
+    Examples
+    --------
+    >>> degree_plan("auto"), degree_plan(6)
+    ((4, True), (3, False))
+    """
+    from .errors import ArgumentError  # noqa: PLC0415 - keep the module's imports minimal
+
+    if isinstance(degree, str) and degree.strip().lower() == "auto":
+        return AUTO_MAX_DEGREE // 2, True
+    if isinstance(degree, str) and degree.strip().isdigit():
+        degree = int(degree.strip())
+    if isinstance(degree, bool) or not isinstance(degree, int) or degree < 2 or degree % 2:
+        raise ArgumentError(f"degree must be 'auto' or an even integer >= 2, got {degree!r}")
+    return degree // 2, False
+
+
+def climb_max_h(gs: GraphSet, r, *, degree: int | str = "auto", upper: float, nec_up: float,
+                target: float = DEFAULT_TARGET, max_lifted_size: int = DEFAULT_MAX_LIFTED,
+                rtol: float = 1e-4, max_solves: int = 12, form: str = "sos",
+                time_budget: float = DEFAULT_TIME_BUDGET,
+                progress: Callable[[SearchStep], None] | None = None):
+    """Climb the degree ladder above a quadratic :class:`lmicons.MaxHResult`.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    r : MaxHResult
+        The CQLF result (with ``h_fals`` when the counterexample search ran).
+    degree : "auto" or even int
+        ``"auto"``: degrees 4, 6, 8 while the bracket ``(upper - h_lo) / upper`` is wider than
+        ``target``, the lifted size is at most ``max_lifted_size`` and the ladder has run for
+        less than ``time_budget`` seconds; without ``h_fals`` (``upper = h_nec``) also only
+        while the last rung raised ``h_lo`` by more than ``target`` (relative). An integer:
+        every degree up to it (no size or time budget), stopping early only when the bracket
+        is closed to ``rtol``.
+    upper : float
+        Where consensus provably fails: ``h_fals``, or ``h_nec`` (rounded up).
+    nec_up : float
+        ``h_nec`` rounded up (proved): the proved upper end of a polynomial method.
+    target, max_lifted_size, rtol, max_solves, form
+        See :func:`max_h_at_degree`; ``max_solves`` is per degree.
+    progress : callable, optional
+
+    Returns
+    -------
+    MaxHResult
+        With ``ladder`` (a rung per degree, degree 2 first), ``h_lo``, ``certificate`` and
+        ``degree`` of the best rung; ``h_hi`` is that degree's upper end.
+
+    Raises
+    ------
+    RuntimeError
+        A certificate at or above a checked counterexample (impossible unless a check is
+        wrong; never reported as a result).
+    """
+    from dataclasses import replace  # noqa: PLC0415
+
+    from .cycles import cycle_str  # noqa: PLC0415
+    from .exact import decimal_str  # noqa: PLC0415
+    from .results import DegreeStep, Verdict  # noqa: PLC0415
+
+    dmax, auto = degree_plan(degree)
+    N = gs.n - 1
+    steps = list(r.trace)
+    best_h = r.h_lo if r.certificate is not None else 0.0
+    best_cert, best_deg = r.certificate, 2
+
+    def width(h: float) -> float:
+        return (upper - h) / upper if upper > 0 else 0.0
+
+    proved2 = r.h_hi_proved if r.h_hi_proved_basis == "no-cqlf" else None
+    ladder = [DegreeStep(2, N, r.h_lo if r.certificate is not None else None, r.h_hi, proved2,
+                         width(best_h), r.sdp_solves, r.seconds - r.falsify_seconds,
+                         "CQLF" if r.certificate is not None else r.reason)]
+    if not (math.isfinite(upper) and upper > 0) or r.verdict is Verdict.DISPROVED:
+        return r
+    t0 = time.perf_counter()
+    deadline = t0 + time_budget if auto else None
+    solves = 0
+    best_claim: float | None = None
+    prev = best_h
+    for d in range(2, dmax + 1):
+        size = lifted_size(N, d)
+        if auto and width(best_h) <= target:
+            break
+        if auto and d > 2 and r.h_fals is None and best_h - prev <= target * best_h:
+            break  # no h_fals to aim at, and the last rung gained little
+        if auto and time.perf_counter() > deadline:
+            ladder.append(DegreeStep(2 * d, size, None, None, None, width(best_h), 0, 0.0,
+                                     f"skipped: the ladder's time budget of {time_budget:g} s "
+                                     "is spent"))
+            break
+        prev = best_h
+        if not auto and width(best_h) <= rtol:
+            break
+        if auto and size > max_lifted_size:
+            ladder.append(DegreeStep(2 * d, size, None, None, None, width(best_h), 0, 0.0,
+                                     f"skipped: lifted size {size} > {max_lifted_size}"))
+            break
+        res = max_h_at_degree(gs, d, best_h, upper, rtol=rtol, max_solves=max_solves,
+                              form=form, progress=progress, steps=steps, deadline=deadline)
+        solves += res.solves
+        if res.certificate is not None and float(res.certificate.h) > best_h:
+            best_h, best_cert, best_deg = res.h_lo, res.certificate, 2 * d
+            best_claim = res.h_hi
+        ladder.append(DegreeStep(2 * d, size, res.h_lo, res.h_hi, None, width(best_h),
+                                 res.solves, res.seconds,
+                                 "certified" if res.certificate is not None else res.reason))
+    if (r.counterexample is not None and best_cert is not None
+            and best_cert.h >= r.counterexample.h):
+        raise RuntimeError(f"internal contradiction: a checked certificate at h = "
+                           f"{best_cert.h} and a checked counterexample at h = "
+                           f"{r.counterexample.h} (please report this graph set)")
+    seconds = r.seconds + (time.perf_counter() - t0)
+    if best_deg == 2:
+        return replace(r, ladder=tuple(ladder), trace=tuple(steps),
+                       sdp_solves=r.sdp_solves + solves, seconds=seconds)
+    if best_claim is not None:
+        hi, basis = best_claim, "solver"
+    else:
+        hi, basis = upper, "h_fals" if r.h_fals is not None and upper == r.h_fals else "h_nec"
+    lo_text = decimal_str(best_cert.h, up=False)
+    parts = [f"h_lo proved exactly by a polynomial Lyapunov function of degree {best_deg} "
+             f"(exact SOS certificate; every h in (0, h_lo])"]
+    if r.certificate is not None:
+        q = f"degree 2 (CQLF): certified up to {decimal_str(r.certificate.h, up=False)}"
+        if r.h_hi_proved_basis == "no-cqlf":
+            q += f", no CQLF for h >= {decimal_str(r.h_hi_proved, up=True)} (proved)"
+        parts.append(q)
+    if best_claim is not None:
+        parts.append(f"h_hi: Clarabel finds no degree-{best_deg} certificate there (a solver "
+                     "claim about the method, not about consensus)")
+    if r.counterexample is not None:
+        parts.append(f"h_fals = {decimal_str(r.counterexample.h, up=True)}: the cycle "
+                     f"{cycle_str(r.counterexample.cycle)} does not converge there "
+                     f"({r.counterexample.evidence.method}), so the true limit lies in "
+                     f"[{lo_text}, {decimal_str(r.counterexample.h, up=True)}] (relative width "
+                     f"{width(best_h):.1e})")
+    else:
+        parts.append(f"consensus itself may hold up to h_nec = {r.h_nec:.10g}")
+    note = "; ".join(parts)
+    return replace(r, verdict=Verdict.CERTIFIED, h_lo=best_h,
+                   certificate=best_cert, degree=best_deg, h_hi=hi, h_hi_basis=basis,
+                   h_hi_proved=nec_up, h_hi_proved_basis="h_nec", no_cqlf_check=None,
+                   ladder=tuple(ladder), trace=tuple(steps), sdp_solves=r.sdp_solves + solves,
+                   seconds=seconds, reason=note)
+
+
+def climb_rates(gs: GraphSet, r, *, degree: int | str, target: float = DEFAULT_TARGET,
+                max_lifted_size: int = DEFAULT_MAX_LIFTED, rtol: float = 1e-4,
+                max_solves: int = 12, form: str = "sos",
+                time_budget: float = DEFAULT_TIME_BUDGET,
+                progress: Callable[[SearchStep], None] | None = None):
+    """Improve the rates of a quadratic :class:`lmicons.DecayRateResult` with polynomial ``V``.
+
+    For each of ``rho_c``, ``kappa`` and ``alpha``: degrees 4, 6, ... (``"auto"``: while the
+    rate is more than ``target`` (relative) below its mode-wise limit and the lifted size is
+    within ``max_lifted_size``; an integer: every degree up to it). Rates keep the quadratic
+    units (``|y| ~ exp(-rho_c t_c) kappa^(t_d / 2)``), so the rungs compare directly.
+
+    Returns
+    -------
+    DecayRateResult
+    """
+    from dataclasses import replace  # noqa: PLC0415
+
+    from .results import Verdict  # noqa: PLC0415
+
+    if r.verdict is Verdict.DISPROVED:
+        return r
+    dmax, auto = degree_plan(degree)
+    h = Fraction(r.certificate.h) if r.certificate is not None else None
+    if h is None:
+        return r
+    N = gs.n - 1
+    steps = list(r.trace)
+    solves = 0
+    t0 = time.perf_counter()
+    kap_lim = -0.5 * math.log(r.kappa_limit) if 0 < r.kappa_limit < 1 else 50.0
+    got = {"rho_c": (r.rho_c, r.rho_c_certificate, r.rho_c_limit),
+           "kappa": (-0.5 * math.log(r.kappa) if 0 < r.kappa < 1 else 0.0,
+                     r.kappa_certificate, kap_lim),
+           "alpha": (r.alpha, r.certificate,
+                     r.alpha_limit if r.alpha_limit is not None else r.rho_c_limit)}
+    notes = []
+    deadline = t0 + time_budget if auto else None
+    for kind, (lo, cert, lim) in list(got.items()):
+        if not (lim > 0 and math.isfinite(lim)):
+            continue
+        for d in range(2, dmax + 1):
+            size = lifted_size(N, d)
+            if auto and ((lim - lo) <= target * lim or size > max_lifted_size
+                         or time.perf_counter() > deadline):
+                break
+            if not auto and (lim - lo) <= rtol * lim:
+                break
+            res = search_at_degree(gs, d, Level(kind, h), lo, lim, rtol=rtol,
+                                   max_solves=max_solves, form=form, progress=progress,
+                                   steps=steps, deadline=deadline)
+            solves += res.solves
+            if res.certificate is not None and res.h_lo is not None and res.h_lo > lo:
+                lo, cert = res.h_lo, res.certificate
+                notes.append(f"{kind} raised by a degree-{res.degree} V")
+        got[kind] = (lo, cert, lim)
+    rho, rcert, _ = got["rho_c"]
+    kexp, kcert, _ = got["kappa"]
+    alpha, acert, _ = got["alpha"]
+    from .exact import float_above, float_below  # noqa: PLC0415
+
+    rho_f = float_below(rcert.rho_c) if rcert is not None else r.rho_c
+    kap_f = float_above(kcert.kappa) if kcert is not None else r.kappa
+    alpha_f = acert.alpha if acert is not None else r.alpha
+    reason = r.reason + ("; " + ", ".join(notes) if notes else
+                         "; higher degrees did not improve the rates")
+    return replace(r, rho_c=rho_f, kappa=kap_f, alpha=alpha_f, certificate=acert,
+                   rho_c_certificate=rcert, kappa_certificate=kcert,
+                   sdp_solves=r.sdp_solves + solves, trace=tuple(steps),
+                   seconds=r.seconds + time.perf_counter() - t0, reason=reason)
