@@ -37,10 +37,12 @@ from .errors import (
 from .falsify import find_counterexample, find_growing_product, smallest_falsified_h
 from .graphs import GraphSet, example_names
 from .plot import plot_simulation
+from .polynomial import PolynomialCertificate
 from .quadratic import Certificate
 from .results import (
     CertifyResult,
     DecayRateResult,
+    DegreeStep,
     Disproof,
     FalsifyResult,
     MaxHResult,
@@ -71,6 +73,8 @@ __all__ = [
     "LmiconsError",
     "LmiconsWarning",
     "MaxHResult",
+    "PolynomialCertificate",
+    "DegreeStep",
     "Schedule",
     "SearchStep",
     "Segment",

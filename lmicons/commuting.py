@@ -78,7 +78,6 @@ def stein_solve(A: flint.fmpq_mat, Q: flint.fmpq_mat) -> flint.fmpq_mat | None:
     """
     N = A.nrows()
     idx = [(i, j) for i in range(N) for j in range(i, N)]
-    K = len(idx)
     a = [[A[i, j] for j in range(N)] for i in range(N)]
     rows = []
     rhs = []

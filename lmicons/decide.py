@@ -110,7 +110,7 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
     for cand in cheap_candidates(gs, h=hf):
         margins = block_margins(lbars, gs.graph_names, cand.P, h=hf, rho=rf, kappa=kf)
         tried.append((cand, margins))
-        if min(margins.values()) > -1e-9 * scale:
+        if min(margins.values()) > -1e-9 * scale or cand.claim_h is not None:
             res = verify_lmis(gs, hq, rq, kq, cand.rational())
             if res.valid:
                 cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in cand.rational()),

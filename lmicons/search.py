@@ -39,6 +39,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .bounds import analytic_bounds
+from .commuting import MAX_EXACT_SIZE, commuting_cqlf, is_commuting
 from .cycles import cycle_str
 from .disproof import dt_mode_disproof, h_nec_upper, spanning_tree_disproof
 from .errors import ArgumentError
@@ -59,7 +60,13 @@ from .polylmi import FORMS
 from .polysearch import climb_max_h, climb_rates, degree_plan
 from .quadratic import Certificate
 from .results import DecayRateResult, MaxHResult, SearchStep, Verdict
-from .subspace import helmert_basis, identity_rational, orth_to_rational, orthonormal_reduced
+from .subspace import (
+    helmert_basis,
+    identity_rational,
+    orth_to_rational,
+    orthonormal_reduced,
+    rational_to_orth,
+)
 from .verify import CheckResult, verify_lmis, verify_no_cqlf
 
 __all__ = ["max_certified_h", "max_decay_rate", "own_h", "own_rates", "cheap_candidates",
@@ -93,6 +100,10 @@ class Candidate:
     exact : tuple or None
         The same ``P`` in the rational basis when it is known exactly (``P = I`` is
         ``I - J/n``); otherwise it is rounded to 52 bits for the exact check.
+    claim_h : Fraction or None
+        An ``h`` at which the exact ``P`` was constructed to hold (the commuting
+        construction): the search proves it there first, whatever floating point says of an
+        ill-conditioned ``P``.
 
     Examples
     --------
@@ -106,6 +117,7 @@ class Candidate:
     label: str
     P: np.ndarray
     exact: tuple[tuple[Fraction, ...], ...] | None = None
+    claim_h: Fraction | None = None
 
     def rational(self) -> list[list[Fraction]]:
         """``P`` in the rational basis ``y_i = x_i - x_n``, exactly symmetric.
@@ -155,11 +167,29 @@ def cheap_candidates(gs: GraphSet, h: float | Sequence[float] | None = None
     -----
     Commuting construction: ``P1`` solves ``Lbar^T P1 + P1 Lbar = I`` and ``P`` solves
     ``A^T P A - P + P1 = 0`` with ``A = I - h Lbar``; since ``A`` commutes with ``Lbar``,
-    ``P = sum_k (A^T)^k P1 A^k`` satisfies both LMIs (paper Theorem 2). O(n^3).
+    ``P = sum_k (A^T)^k P1 A^k`` satisfies both LMIs (paper Theorem 2). O(n^3). For every
+    commuting set (one graph, weighted copies of one graph, ...) up to
+    :data:`lmicons.commuting.MAX_EXACT_SIZE` + 1 agents the Stein equations of the
+    Narendra-Balakrishnan construction are also solved exactly
+    (:func:`lmicons.commuting.commuting_cqlf`), which survives Jordan blocks.
     """
     n, k = gs.n, gs.n - 1
     ident = tuple(tuple(r) for r in identity_rational(n))
     out = [Candidate("P = I", np.eye(k), ident)]
+    hs_all = [] if h is None else [h] if isinstance(h, (int, float, Fraction)) else list(h)
+    if gs.has_spanning_trees and is_commuting(gs) and gs.n - 1 <= MAX_EXACT_SIZE:
+        for hv in sorted(hs_all, reverse=True)[:2]:   # exact solves: the top levels only
+            hq = hv if isinstance(hv, Fraction) else round_down(float(hv))
+            if not hq > 0:
+                continue
+            P_ex = commuting_cqlf(gs, hq)
+            if P_ex is None:
+                continue
+            Pf = rational_to_orth(np.array([[float(v) for v in r] for r in P_ex]))
+            if not np.all(np.isfinite(Pf)) or not np.trace(Pf) > 0:
+                continue
+            out.append(Candidate(f"exact Stein chain (commuting set) at h = {float(hq):.10g}",
+                                 _normalized(Pf), tuple(tuple(r) for r in P_ex), hq))
     if gs.m != 1 or not gs.has_spanning_trees:
         return out
     Lb = orthonormal_reduced(gs)[0]
@@ -174,7 +204,7 @@ def cheap_candidates(gs: GraphSet, h: float | Sequence[float] | None = None
                     out.append(Candidate("P = (V V*)^-1 (eigenvectors)", _normalized(P)))
         except np.linalg.LinAlgError:
             pass
-        hs = [] if h is None else [h] if isinstance(h, (int, float)) else list(h)
+        hs = [float(x) for x in hs_all]
         for hv in hs:
             if not hv > 0:
                 continue
@@ -572,6 +602,7 @@ class _Engine:
         self.duals: list[tuple[float, tuple[np.ndarray, ...]]] = []
         self.solves = 0
         self.stop_at: float | None = None   # stop once a candidate's own level exceeds it
+        self.gs_for_claims = fam.gs
 
     # bookkeeping
     @property
@@ -604,7 +635,7 @@ class _Engine:
         if not (math.isfinite(theta) and theta > self.fam.base):
             return "certifies nothing here"
         cond = float(np.linalg.cond(cand.P))
-        if not cond < _MAX_COND:
+        if cand.exact is None and not cond < _MAX_COND:
             return f"rejected: cond(P) = {cond:.1e} is too large for a 52-bit certificate"
         self.pool.append(_Pooled(theta, cand))
         if self.hi_basis == "solver" and theta >= self.hi:
@@ -614,6 +645,14 @@ class _Engine:
 
     def add(self, cand: Candidate, kind: str = "candidate", seconds: float = 0.0) -> float:
         theta = self.fam.value(cand.P)
+        if cand.claim_h is not None and cand.exact is not None and self.fam.name == "h":
+            # an exact construction: its level is what the exact check proves, not what
+            # floating point makes of an ill-conditioned P
+            res = verify_lmis(self.gs_for_claims, cand.claim_h, Fraction(0), Fraction(1),
+                              [list(r) for r in cand.exact])
+            if res.valid:
+                theta = max(theta, float_below(cand.claim_h)) if math.isfinite(theta) \
+                    else float_below(cand.claim_h)
         note = self._admit(theta, cand)
         shown = theta if math.isfinite(theta) else float("nan")
         self.log(kind, shown, "no-sdp", None, theta if math.isfinite(theta) else None, seconds,
@@ -746,9 +785,12 @@ class _Engine:
         last: CheckResult | None = None
         for pooled in sorted(self.pool, key=lambda p: -p.theta)[:6]:
             P_rat = pooled.cand.rational()
-            for slack in (self.rtol / 20, self.rtol / 5, self.rtol / 2):
+            claim = pooled.cand.claim_h if self.fam.name == "h" else None
+            for slack in ([None] if claim is not None else []) + [
+                    self.rtol / 20, self.rtol / 5, self.rtol / 2]:
                 try:
-                    h, rho, kap = self.fam.exact_levels(pooled.theta, pooled.cand.P, slack)
+                    h, rho, kap = ((claim, Fraction(0), Fraction(1)) if slack is None else
+                                   self.fam.exact_levels(pooled.theta, pooled.cand.P, slack))
                 except (ArgumentError, ValueError, OverflowError):
                     break
                 if h <= 0 or not (0 < kap <= 1):
@@ -981,8 +1023,8 @@ def max_certified_h(
 def _commuting_levels(h_nec: float, rtol: float) -> list[float]:
     """The levels at which the commuting construction is tried: it degenerates near
     ``h_nec`` for Jordan blocks, so a few levels below it too."""
-    return sorted({h_nec * (1 - f) for f in (0.5 * rtol, 1e-4, 1e-3, 1e-2) if f >= 0.5 * rtol},
-                  reverse=True)
+    return sorted({h_nec * (1 - f) for f in (0.25 * rtol, 0.5 * rtol, 1e-4, 1e-3, 1e-2)
+                   if f >= 0.25 * rtol}, reverse=True)
 
 
 def _degree_options(degree: int | str, options: Mapping[str, Any] | None) -> dict[str, Any]:

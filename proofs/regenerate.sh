@@ -10,6 +10,7 @@ lmicons certify paper-example-2 --h 0.01   --save proofs/paper-example-2-h0.01.j
 lmicons max-h   paper-example-2 --quiet    --save proofs/paper-example-2-max-h.json
 lmicons rate    paper-example-2 --h 0.01   --quiet --save proofs/paper-example-2-rate-h0.01.json
 lmicons rate    path-3          --h 0.6    --quiet --save proofs/path-3-rate-h0.6.json
-lmicons max-h   directed-switching-pair --quiet --save proofs/directed-switching-pair-max-h.json \
+lmicons max-h   directed-switching-pair --quiet --degree 2 --save proofs/directed-switching-pair-max-h.json
+lmicons max-h   directed-switching-pair --quiet --save proofs/directed-switching-pair-max-h-sos.json \
                 --save-counterexample proofs/directed-switching-pair-counterexample.json
 for f in proofs/*.json; do lmicons check "$f" > /dev/null && echo "valid: $f"; done

@@ -108,3 +108,19 @@ def test_directed_switching_pair_is_beyond_each_mode():
     """The pair's certified h is below each graph's own limit (0.811171) and above 0.75."""
     cert = _cert("directed-switching-pair-max-h.json")
     assert 0.750 < float(cert.h) < 0.8111
+
+
+def test_directed_switching_pair_polynomial_certificate_closes_the_bracket():
+    """The SOS certificate of directed-switching-pair: degree >= 4, exact, independently
+    valid (Fraction polynomials), above the proved no-CQLF bound of the quadratic file's
+    search (0.75069) and below the counterexample, within 0.5% of it."""
+    from conftest import independent_check_polynomial
+
+    cert = _cert("directed-switching-pair-max-h-sos.json")
+    cex = _cert("directed-switching-pair-counterexample.json")
+    assert isinstance(cert, lmicons.PolynomialCertificate) and cert.degree >= 4
+    assert cert.check().valid and independent_check_polynomial(cert)
+    assert 0.7507 < float(cert.h) < float(cex.h)
+    assert (cex.h - cert.h) / cex.h <= Fraction(5, 1000)
+    assert lmicons.certify(cert.graph_set, cert.h, degree=2).verdict is not \
+        lmicons.Verdict.CERTIFIED
