@@ -160,8 +160,12 @@ def cheap_candidates(gs: GraphSet, h: float | Sequence[float] | None = None
 
     Examples
     --------
-    >>> [c.label for c in cheap_candidates(GraphSet.example("paper-example-1"), h=0.4)]
-    ['P = I', 'P = (V V*)^-1 (eigenvectors)', 'commuting construction (lyap, dlyap)']
+    >>> for c in cheap_candidates(GraphSet.example("paper-example-1"), h=0.4):
+    ...     print(c.label)
+    P = I
+    exact Stein chain (commuting set) at h = 0.4
+    P = (V V*)^-1 (eigenvectors)
+    commuting construction (lyap, dlyap)
 
     Notes
     -----
