@@ -5,7 +5,10 @@ Every kind of proof lmicons writes is its own module with its own file format, i
 
 * :mod:`lmicons.quadratic` - common quadratic Lyapunov functions (``lmicons-certificate/1``);
 * :mod:`lmicons.counterexample` - switching cycles that do not converge
-  (``lmicons-counterexample/1``).
+  (``lmicons-counterexample/1``);
+* :mod:`lmicons.sector_certificate` - S-procedure certificates for every coupling in a sector
+  (``lmicons-sector-certificate/1``) and linear-gain counterexamples
+  (``lmicons-sector-counterexample/1``).
 
 This module only dispatches on the file's ``"format"`` (:data:`KINDS`): :func:`load_certificate`
 reads a file of any kind, :func:`check` re-proves it. A new kind of proof is a new module and one
@@ -22,6 +25,12 @@ from .cycles import CycleCheck
 from .errors import CertificateError
 from .jsonio import read_json
 from .quadratic import FORMAT, Certificate
+from .sector_certificate import (
+    SECTOR_COUNTEREXAMPLE_FORMAT,
+    SECTOR_FORMAT,
+    SectorCertificate,
+    SectorCounterexample,
+)
 from .verify import CheckResult
 
 __all__ = ["KINDS", "ProofFile", "load_certificate", "check"]
@@ -31,9 +40,11 @@ __all__ = ["KINDS", "ProofFile", "load_certificate", "check"]
 KINDS: dict[str, Any] = {
     FORMAT: Certificate,
     COUNTEREXAMPLE_FORMAT: Counterexample,
+    SECTOR_FORMAT: SectorCertificate,
+    SECTOR_COUNTEREXAMPLE_FORMAT: SectorCounterexample,
 }
 
-ProofFile = Certificate | Counterexample
+ProofFile = Certificate | Counterexample | SectorCertificate | SectorCounterexample
 
 
 def load_certificate(path: str | Path) -> ProofFile:
@@ -47,7 +58,7 @@ def load_certificate(path: str | Path) -> ProofFile:
 
     Returns
     -------
-    Certificate or Counterexample
+    Certificate, Counterexample, SectorCertificate or SectorCounterexample
         Not yet checked: call its ``check()`` or :func:`check` to re-prove it.
 
     Raises
