@@ -11,6 +11,8 @@ systems"): the network switches arbitrarily between CT modes ``dx/dt = -L_s x`` 
 * :func:`simulate` / :func:`plot_simulation` - trajectories along a schedule, the paper's
   figures with ``V`` against the certified bound;
 * :func:`analytic_bounds` - the paper's bounds and the closed forms, for comparison;
+* ``sector=Sector(gamma1, gamma2)`` on the functions above - the paper's nonlinear protocol
+  (Corollary 1), for every odd coupling in the sector (:mod:`lmicons.sector_search`);
 * :func:`check` / :func:`load_certificate` - re-prove a certificate with no solver.
 
 Examples
@@ -48,6 +50,8 @@ from .results import (
     Verdict,
 )
 from .search import max_certified_h, max_decay_rate
+from .sector import Coupling, Sector
+from .sector_certificate import SectorCertificate, SectorCounterexample
 from .simulate import Schedule, Segment, SimulationResult, simulate
 from .verify import CheckResult
 
@@ -61,6 +65,7 @@ __all__ = [
     "CertifyResult",
     "CheckResult",
     "Counterexample",
+    "Coupling",
     "CycleCheck",
     "FalsifyResult",
     "DecayRateResult",
@@ -73,6 +78,9 @@ __all__ = [
     "MaxHResult",
     "Schedule",
     "SearchStep",
+    "Sector",
+    "SectorCertificate",
+    "SectorCounterexample",
     "Segment",
     "SimulationResult",
     "Verdict",

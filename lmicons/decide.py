@@ -45,6 +45,7 @@ def certify(
     use_sdp: bool = True,
     falsify: bool = True,
     falsify_max_length: int = 8,
+    sector: object = None,
 ) -> CertifyResult:
     """Certify, disprove, or fail to decide consensus under arbitrary switching at ``h``.
 
@@ -65,6 +66,11 @@ def certify(
         steps (DT maps and CT flows) for one that does not converge; a rigorously checked
         one makes the answer DISPROVED (consensus, and so any rate claim, fails at ``h``).
     falsify_max_length : int
+    sector : Sector, pair or "G1,G2", optional
+        Certify the paper's nonlinear protocol ``u_i = sum_j a_ij f(x_j - x_i)`` (DT:
+        ``h`` times it) for *every* odd coupling ``f`` in the sector ``[gamma1, gamma2]``
+        (:func:`lmicons.sector_search.certify_sector`): the certificate is then a
+        :class:`~lmicons.sector_certificate.SectorCertificate`.
 
     Returns
     -------
@@ -91,6 +97,11 @@ def certify(
     >>> r.verdict.name, r.counterexample.cycle
     ('DISPROVED', (('DT', 'G1'), ('DT', 'G2')))
     """
+    if sector is not None:
+        from .sector_search import certify_sector  # noqa: PLC0415 - optional path, no cycle
+
+        return certify_sector(gs, h, sector, rho_c=rho_c, kappa=kappa, use_sdp=use_sdp,
+                              falsify=falsify, falsify_max_length=falsify_max_length)
     t0 = time.perf_counter()
     hq = to_level(h, "h")
     rq = to_level(rho_c, "rho_c", positive=False)

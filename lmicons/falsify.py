@@ -337,6 +337,7 @@ def find_counterexample(
     norm: Any = "auto",
     max_level: int = 20000,
     max_checks: int = 20,
+    sector: object = None,
 ) -> FalsifyResult:
     """Search for a switching cycle that does not converge at ``h``, and check it.
 
@@ -362,6 +363,11 @@ def find_counterexample(
         Products kept per length (beyond it the search is not exhaustive).
     max_checks : int
         Rigorous checks allowed in total (each candidate is one).
+    sector : Sector, pair or "G1,G2", optional
+        Search for the nonlinear protocol with every coupling in the sector: the linear
+        coupling ``gamma2 z`` is in the class, so its cycles are searched
+        (:func:`lmicons.sector_search.find_counterexample_sector`; ``taus`` are then the
+        nonlinear protocol's durations).
 
     Returns
     -------
@@ -394,6 +400,12 @@ def find_counterexample(
     the first that passes is the counterexample. A cycle is a proof for its own ``h``
     only: consensus may hold at smaller ``h``.
     """
+    if sector is not None:
+        from .sector_search import find_counterexample_sector  # noqa: PLC0415 - no cycle
+
+        return find_counterexample_sector(gs, h, sector, max_length=max_length, taus=taus,
+                                          modes=modes, norm=norm, max_level=max_level,
+                                          max_checks=max_checks)
     t0 = time.perf_counter()
     hq = to_level(h, "h")
     if int(max_length) < 1:

@@ -53,6 +53,16 @@ class Verdict(enum.Enum):
         return self.name
 
 
+def _sector_dict(sector: Any) -> dict[str, str] | None:
+    """The ``"sector"`` entry of a result's JSON (None for the linear protocol)."""
+    return None if sector is None else sector.to_dict()
+
+
+def _sector_text(sector: Any) -> str:
+    """The heading suffix of a result for a sector of couplings (see :mod:`lmicons.sector`)."""
+    return "" if sector is None else f", every coupling f in the sector {sector}"
+
+
 
 @dataclass(frozen=True)
 class Disproof:
@@ -209,10 +219,12 @@ class CertifyResult:
     seconds: float = 0.0
     graph_set: str = ""
     counterexample: Counterexample | None = None
+    sector: Any = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "verdict": self.verdict.name, "reason": self.reason, "graph_set": self.graph_set,
+            "sector": _sector_dict(self.sector),
             "counterexample": None if self.counterexample is None
             else self.counterexample.to_dict(),
             "h": fraction_str(self.h_exact), "rho_c": fraction_str(self.rho_c_exact),
@@ -228,7 +240,8 @@ class CertifyResult:
         lines = [f"{self.verdict.name}: {self.graph_set} at h = {fraction_str(self.h_exact)}"
                  + ("" if self.rho_c_exact == 0 and self.kappa_exact == 1 else
                     f", rho_c = {fraction_str(self.rho_c_exact)}, "
-                    f"kappa = {fraction_str(self.kappa_exact)}"),
+                    f"kappa = {fraction_str(self.kappa_exact)}")
+                 + _sector_text(self.sector),
                  f"  {self.reason}"]
         if self.margins:
             worst = min(self.margins.items(), key=lambda kv: kv[1])
@@ -320,6 +333,7 @@ class MaxHResult:
     falsify_searches: int = 0
     falsify_products: int = 0
     falsify_seconds: float = 0.0
+    sector: Any = None
 
     @property
     def gap(self) -> float:
@@ -336,7 +350,8 @@ class MaxHResult:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "verdict": self.verdict.name, "graph_set": self.graph_set, "h_lo": self.h_lo,
+            "verdict": self.verdict.name, "graph_set": self.graph_set,
+            "sector": _sector_dict(self.sector), "h_lo": self.h_lo,
             "h_lo_exact": None if self.certificate is None else fraction_str(self.certificate.h),
             "h_hi": self.h_hi, "h_hi_basis": self.h_hi_basis, "gap": self.gap,
             "h_hi_proved": json_float(self.h_hi_proved),
@@ -361,9 +376,12 @@ class MaxHResult:
 
     def __str__(self) -> str:
         names = {"h_nec": "consensus fails (h_nec), proved", "solver": "no CQLF (solver claim)",
-                 "no-cqlf": "no CQLF, proved (dual certificate)", "none": "no h > 0 works"}
+                 "no-cqlf": "no CQLF, proved (dual certificate)", "none": "no h > 0 works",
+                 "s-procedure": "no S-procedure certificate (solver claim)",
+                 "h_nec/gamma2": "consensus fails (f = gamma2 z: h_nec / gamma2), proved"}
         basis = names.get(self.h_hi_basis, self.h_hi_basis)
-        lines = [f"{self.verdict.name}: largest certified h for {self.graph_set}", ""]
+        lines = [f"{self.verdict.name}: largest certified h for {self.graph_set}"
+                 + _sector_text(self.sector), ""]
         # printed lower ends are rounded down and upper ends up: the printed bracket
         # always contains the proved one
         lo = decimal_str(self.certificate.h if self.certificate is not None else self.h_lo,
@@ -373,7 +391,7 @@ class MaxHResult:
                         f"   = {fraction_str(self.certificate.h)}"))
         hi = decimal_str(self.h_hi, up=True) if math.isfinite(self.h_hi) else "inf"
         lines.append(f"  h_hi                      {hi}   [{basis}]")
-        if self.h_hi_basis == "solver" and math.isfinite(self.h_hi_proved):
+        if self.h_hi_basis in ("solver", "s-procedure") and math.isfinite(self.h_hi_proved):
             lines.append(f"  h_hi, proved              {decimal_str(self.h_hi_proved, up=True)}"
                          f"   [{names.get(self.h_hi_proved_basis, self.h_hi_proved_basis)}]")
         lines.append(f"  relative gap              {self.gap:.2e}")
@@ -387,7 +405,8 @@ class MaxHResult:
         elif self.falsify_searches:
             lines.append(f"  h_fals                    none found ({self.falsify_searches} "
                          f"searches)")
-        lines.append(f"  h_nec (necessary)         {self.h_nec:.10g}")
+        lines.append(f"  h_nec (necessary)         {self.h_nec:.10g}"
+                     + ("" if self.sector is None else "   [= h_nec / gamma2]"))
         if self.paper_bound is not None:
             lines.append(f"  paper bound ({self.paper_theorem})    {self.paper_bound:.10g}")
         else:
@@ -454,12 +473,14 @@ class DecayRateResult:
     graph_set: str = ""
     paper_rates: Any = None
     disproof: Disproof | None = None
+    sector: Any = None
 
     def to_dict(self) -> dict[str, Any]:
         def c(x: Certificate | None) -> Any:
             return None if x is None else x.to_dict()
         return {
-            "verdict": self.verdict.name, "graph_set": self.graph_set, "h": self.h,
+            "verdict": self.verdict.name, "graph_set": self.graph_set,
+            "sector": _sector_dict(self.sector), "h": self.h,
             "rho_c": self.rho_c, "kappa": self.kappa, "alpha": self.alpha,
             "rho_c_exact": None if self.rho_c_certificate is None
             else fraction_str(self.rho_c_certificate.rho_c),
@@ -479,7 +500,7 @@ class DecayRateResult:
         def f(x: float | None) -> str:
             return "n/a" if x is None else f"{x:.10g}"
         lines = [f"{self.verdict.name}: best certified decay rates for {self.graph_set} at "
-                 f"h = {self.h:g}", ""]
+                 f"h = {self.h:g}" + _sector_text(self.sector), ""]
         lines.append(f"  {'':<26}{'certified':>16}{'mode-wise limit':>18}")
         lines.append(f"  {'rho_c (CT rate)':<26}{f(self.rho_c):>16}{f(self.rho_c_limit):>18}")
         lines.append(f"  {'kappa (DT factor)':<26}{f(self.kappa):>16}{f(self.kappa_limit):>18}")
@@ -563,12 +584,14 @@ class FalsifyResult:
     check: CycleCheck | None = None
     counterexample: Counterexample | None = None
     candidate: tuple | None = None
+    sector: Any = None
 
     def to_dict(self) -> dict[str, Any]:
         def cyc(c: tuple | None) -> Any:
             return None if c is None else [step_to_list(s) for s in c]
         return {
             "verdict": self.verdict.name, "reason": self.reason, "graph_set": self.graph_set,
+            "sector": _sector_dict(self.sector),
             "h": fraction_str(self.h_exact), "max_length": self.max_length,
             "taus": [fraction_str(t) for t in self.taus], "modes": self.modes,
             "norm": self.norm, "products": self.products, "checks": self.checks,
@@ -584,7 +607,7 @@ class FalsifyResult:
 
     def __str__(self) -> str:
         lines = [f"{self.verdict.name}: counterexample search for {self.graph_set} at "
-                 f"h = {fraction_str(self.h_exact)}", ""]
+                 f"h = {fraction_str(self.h_exact)}" + _sector_text(self.sector), ""]
         if self.cycle is not None:
             lines.append(f"  cycle                {cycle_str(self.cycle)}")
             lines.append(f"  rho(T)               {self.check.rho:.10g}  (rigorous lower "

@@ -816,6 +816,7 @@ def max_certified_h(
     progress: Progress | None = None,
     falsify: bool = True,
     falsify_options: Mapping[str, Any] | None = None,
+    sector: object = None,
 ) -> MaxHResult:
     """The largest sampling period with an exact CQLF certificate, bracketed.
 
@@ -837,6 +838,11 @@ def max_certified_h(
         Passed to :func:`lmicons.falsify.smallest_falsified_h` (``rtol`` default 1e-3,
         ``max_searches`` 12, and the search's ``max_length`` default 16, ``taus``, ...). The
         pruning norm defaults to the certificate's ``P``.
+    sector : Sector, pair or "G1,G2", optional
+        Bracket the limit for every odd coupling ``f`` in the sector (the paper's nonlinear
+        protocol, :func:`lmicons.sector_search.max_certified_h_sector`): ``h_lo`` by an
+        S-procedure certificate (undirected sets: the exact limit, no SDP), ``h_fals`` and
+        ``h_nec`` for ``f = gamma2 z``, Corollary 1's bound as ``paper_bound``.
 
     Returns
     -------
@@ -864,6 +870,12 @@ def max_certified_h(
     (O(m n^3) plus the exact check). Directed switching sets need SDPs; each costs about
     2 s at n = 30, m = 3 (Clarabel, 2 cores). See the module docstring for the method.
     """
+    if sector is not None:
+        from .sector_search import max_certified_h_sector  # noqa: PLC0415 - no cycle
+
+        return max_certified_h_sector(gs, sector, rtol=rtol, max_solves=max_solves,
+                                      progress=progress, falsify=falsify,
+                                      falsify_options=falsify_options)
     t0 = time.perf_counter()
     rtol = _check_rtol(rtol)
     _check_budget(max_solves)
@@ -995,6 +1007,7 @@ def max_decay_rate(
     rtol: float = 1e-6,
     max_solves: int = 40,
     progress: Progress | None = None,
+    sector: object = None,
 ) -> DecayRateResult:
     """The best certified decay rates at a sampling period ``h``.
 
@@ -1012,6 +1025,9 @@ def max_decay_rate(
     max_solves : int
         SDP budget per search.
     progress : callable, optional
+    sector : Sector, pair or "G1,G2", optional
+        The best rates of ``V`` certified for every odd coupling in the sector
+        (:func:`lmicons.sector_search.max_decay_rate_sector`).
 
     Returns
     -------
@@ -1037,6 +1053,11 @@ def max_decay_rate(
     For undirected sets (``P = I``) and single diagonalizable digraphs
     (``P = (V V^*)^{-1}``) the closed forms of docs/DESIGN.md section 5 are reached with no SDP.
     """
+    if sector is not None:
+        from .sector_search import max_decay_rate_sector  # noqa: PLC0415 - no cycle
+
+        return max_decay_rate_sector(gs, h, sector, rtol=rtol, max_solves=max_solves,
+                                     progress=progress)
     t0 = time.perf_counter()
     hq = to_level(h, "h")
     rtol = _check_rtol(rtol)

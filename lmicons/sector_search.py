@@ -1,0 +1,826 @@
+"""Certify, bracket and disprove the paper's nonlinear protocol for a sector of couplings.
+
+The claim is the paper's (Corollary 1): consensus under arbitrary CT/DT switching *for every*
+odd coupling ``f`` in the sector ``[gamma1, gamma2]`` (absolute stability). The functions here
+are what :func:`lmicons.certify`, :func:`lmicons.max_certified_h`,
+:func:`lmicons.max_decay_rate` and :func:`lmicons.find_counterexample` dispatch to when called
+with ``sector=``:
+
+* **Linear sector** (``gamma1 = gamma2 = gamma``): the class is the one coupling
+  ``f(z) = gamma z``, i.e. the linear protocol at ``gamma h`` (CT time scaled by ``gamma``):
+  today's linear code answers, and its certificate is wrapped as a
+  :class:`~lmicons.sector_certificate.SectorCertificate` with the same ``P``.
+* **Disproofs.** Every ``f(z) = gamma z`` with ``gamma`` in the sector is in the class, so a
+  DT mode, a rate or a switching cycle that fails for the linear protocol at gain ``gamma``
+  (its DT maps are ``I - gamma h L``, its CT flows ``expm(-gamma L tau)``) disproves the claim,
+  with today's exact checks. The worst gain for a DT mode is ``gamma2``; cycles are searched at
+  ``gamma2``.
+* **Undirected sets** (every graph connected): ``min_s 2 / (gamma2 lambda_n(L_s))`` is the
+  exact limit. ``V = |y|^2`` with explicit multipliers ``lambda_e`` proportional to the
+  weights proves every ``h`` below it with no SDP (:func:`closed_form_certificate`), and
+  ``f(z) = gamma2 z`` disproves it from there on.
+* **Otherwise** the S-procedure LMI of :mod:`lmicons.sector_lmi` is solved (bisection on the
+  level with jumps to each candidate's own level, as the feasible set is an interval); each
+  candidate is rounded to rationals and proved by
+  :func:`~lmicons.sector_certificate.verify_sector_lmis`. For directed sets the bracket is
+  ``h_lo (S-procedure certificate) <= h_fals (a diverging cycle of f = gamma2 z) <=
+  h_nec / gamma2``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from .bounds import analytic_bounds, nonlinear_protocol_bound
+from .counterexample import Counterexample
+from .cycles import check_cycle, cycle_str
+from .disproof import dt_mode_disproof, h_nec_upper, rate_disproof, spanning_tree_disproof
+from .errors import ArgumentError
+from .exact import (
+    decimal_str,
+    dyadic_symmetric_matrix,
+    float_above,
+    float_below,
+    fraction_str,
+    round_down,
+    round_up,
+    to_level,
+)
+from .graphs import GraphSet
+from .jsonio import now
+from .results import (
+    CertifyResult,
+    DecayRateResult,
+    Disproof,
+    FalsifyResult,
+    MaxHResult,
+    SearchStep,
+    Verdict,
+)
+from .sector import Sector, as_sector, closed_form_limit, edge_forms, linear_text
+from .sector_certificate import SectorCertificate, SectorCounterexample, scale_cycle
+from .sector_lmi import SectorProblem, own_h, own_rates
+from .subspace import identity_rational, orth_to_rational
+from .verify import CheckResult
+
+__all__ = ["certify_sector", "max_certified_h_sector", "max_decay_rate_sector",
+           "find_counterexample_sector", "closed_form_certificate", "wrap_certificate",
+           "wrap_counterexample"]
+
+Progress = Callable[[SearchStep], None]
+
+_SDP_LABEL = "S-procedure SDP (Clarabel, cvxpy)"
+_CLOSED_LABEL = "closed form: V = |y|^2, lambda_e proportional to a_ij (no SDP)"
+
+
+# ---------------------------------------------------------------------------- wrapping
+def wrap_certificate(cert: Any, sector: Sector, h: Fraction) -> SectorCertificate | None:
+    """A linear certificate at ``gamma h`` as the sector certificate at ``h`` of the linear
+    sector ``[gamma, gamma]`` (same ``P``; CT rate times ``gamma``)."""
+    if cert is None:
+        return None
+    g = sector.gamma1
+    return SectorCertificate(cert.graph_set, sector, h, cert.rho_c * g, cert.kappa, cert.P,
+                             None, None, method=cert.method, created=cert.created)
+
+
+def wrap_counterexample(cex: Counterexample | None, sector: Sector, gain: Fraction
+                        ) -> SectorCounterexample | None:
+    """A linear counterexample at ``h'`` as the sector counterexample of the coupling
+    ``gain z`` at ``h' / gain`` (CT durations divided by ``gain``)."""
+    if cex is None:
+        return None
+    return SectorCounterexample(cex.graph_set, sector, gain, cex.h / gain,
+                                scale_cycle(cex.cycle, 1 / gain), cex.evidence)
+
+
+def _gain_disproof(dis: Disproof, gain: Fraction) -> Disproof:
+    what = ("the linear protocol itself" if gain == 1 else
+            f"the linear protocol at h' = {fraction_str(gain)} h")
+    return replace(dis, detail=f"with the linear coupling f(z) = {linear_text(gain)} (in the "
+                   f"sector; {what}): {dis.detail}")
+
+
+def _sector_disproof(gs: GraphSet, sector: Sector, h: Fraction, rho_c: Fraction = Fraction(0),
+                     kappa: Fraction = Fraction(1)) -> Disproof | None:
+    """A disproof by a linear coupling in the sector (exact), or None."""
+    dis = spanning_tree_disproof(gs)
+    if dis is not None:
+        return dis
+    g1, g2 = sector.gamma1, sector.gamma2
+    dis = dt_mode_disproof(gs, g2 * h)
+    if dis is not None:
+        return _gain_disproof(dis, g2)
+    if rho_c > 0 or kappa < 1:
+        # slowest CT decay with the smallest gain; the DT factor is worst at an end
+        for g, r in ((g1, rho_c / g1), (g2, Fraction(0))):
+            dis = rate_disproof(gs, g * h, r, kappa)
+            if dis is not None:
+                return _gain_disproof(dis, g)
+    return None
+
+
+# ---------------------------------------------------------------------------- candidates
+@dataclass(frozen=True)
+class _Cand:
+    """A numeric candidate: ``P`` (orthonormal basis), CT multipliers ``lams`` and DT
+    multipliers ``mus`` per unit ``h`` (None when absent)."""
+
+    P: np.ndarray
+    lams: tuple[np.ndarray, ...] | None
+    mus: tuple[np.ndarray, ...] | None
+    label: str = _SDP_LABEL
+
+
+def _dyadic(v: np.ndarray, bits: int = 52) -> tuple[Fraction, ...]:
+    """Nonnegative rationals ``k / 2^e`` (one exponent per vector, ``bits`` bits for the
+    largest entry)."""
+    v = np.clip(np.asarray(v, dtype=float), 0.0, None)
+    big = float(np.max(v)) if v.size else 0.0
+    if big == 0.0 or not math.isfinite(big):
+        return tuple(Fraction(0) for _ in v)
+    e = bits - 1 - math.frexp(big)[1]
+    d = Fraction(2) ** e
+    return tuple(Fraction(round(math.ldexp(float(x), e))) / d for x in v)
+
+
+def _rational_certificate(gs: GraphSet, sector: Sector, cand: _Cand, h: Fraction,
+                          rho_c: Fraction, kappa: Fraction) -> SectorCertificate:
+    """Round a candidate to an exact certificate at ``(h, rho_c, kappa)`` (not checked)."""
+    P = tuple(tuple(r) for r in dyadic_symmetric_matrix(orth_to_rational(cand.P), bits=52))
+    assert cand.mus is not None
+    mus = tuple(_dyadic(m) for m in cand.mus)
+    dt = tuple(tuple(h * v for v in m) for m in mus)
+    ct = mus if cand.lams is None else tuple(_dyadic(m) for m in cand.lams)
+    return SectorCertificate(gs, sector, h, rho_c, kappa, P, ct, dt, method=cand.label,
+                             created=now())
+
+
+def closed_form_certificate(gs: GraphSet, sector: Sector, h: Fraction) -> SectorCertificate:
+    """The undirected closed form: ``V = |x - mean(x) 1|^2`` with explicit multipliers.
+
+    For an undirected graph with weights ``a_e`` and ``mu = h lambda_n(L)``, the multipliers
+    ``lambda_e = (2 / (gamma1 + gamma2)) a_e`` (CT) and ``lambda_e = h kappa* a_e`` (DT) with
+    ``kappa* = 2 (gamma1 + gamma2 - gamma1 gamma2 mu) / (gamma2 - gamma1)^2`` make every
+    S-procedure matrix negative definite iff ``h < 2 / (gamma2 lambda_n)`` (docs/DESIGN.md
+    section 10): with ``|H w|^2 <= lambda_n w^T W w`` each edge contributes a 2 x 2 form in
+    ``(z_e, w_e)`` that is negative definite exactly then. ``lambda_n`` enters only through
+    the floating-point choice of ``kappa*``; the certificate is checked exactly.
+
+    Parameters
+    ----------
+    gs : GraphSet
+        Undirected, every graph connected.
+    sector : Sector
+        ``gamma1 < gamma2``.
+    h : Fraction
+
+    Returns
+    -------
+    SectorCertificate
+        Not yet checked (call ``check()``).
+
+    Raises
+    ------
+    ArgumentError
+        A directed set or a linear sector.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")                # lambda_n = 3: limit 2/3 for g2 = 1
+    >>> closed_form_certificate(gs, Sector("1/2", 1), Fraction(66, 100)).check().valid
+    True
+    >>> closed_form_certificate(gs, Sector("1/2", 1), Fraction(67, 100)).check().valid
+    False
+    """
+    if not gs.undirected:
+        raise ArgumentError("the closed form needs an undirected graph set")
+    if sector.is_linear:
+        raise ArgumentError("the closed form needs gamma1 < gamma2 (a linear sector is the "
+                            "linear protocol)")
+    g1, g2 = sector.gamma1, sector.gamma2
+    c_ct = 2 / (g1 + g2)
+    ct, dt = [], []
+    for ef, L in zip(edge_forms(gs), gs.laplacians, strict=True):
+        mu = float(h) * float(np.linalg.eigvalsh(L)[-1])
+        kap = 2.0 * (float(g1 + g2) - float(g1 * g2) * mu) / float(g2 - g1) ** 2
+        kq = round_up(kap, 15) if kap > 0 else Fraction(0)
+        ct.append(tuple(c_ct * aij for aij, _ in ef.weights))
+        dt.append(tuple(h * kq * aij for aij, _ in ef.weights))
+    P = tuple(tuple(r) for r in identity_rational(gs.n))
+    return SectorCertificate(gs, sector, h, Fraction(0), Fraction(1), P, tuple(ct), tuple(dt),
+                             method=_CLOSED_LABEL, created=now())
+
+
+# ---------------------------------------------------------------------------- certify
+def certify_sector(
+    gs: GraphSet,
+    h: object,
+    sector: object,
+    *,
+    rho_c: object = 0,
+    kappa: object = 1,
+    use_sdp: bool = True,
+    falsify: bool = True,
+    falsify_max_length: int = 8,
+) -> CertifyResult:
+    """:func:`lmicons.certify` for every coupling in a sector (see the module docstring).
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : rational-like
+    sector : Sector, pair or "G1,G2"
+    rho_c, kappa : rational-like
+        Rates claimed for ``V`` (CT ``dV/dt <= -2 rho_c V``, DT ``V+ <= kappa V``).
+    use_sdp, falsify, falsify_max_length
+        As in :func:`lmicons.certify` (cycles are searched for ``f(z) = gamma2 z``).
+
+    Returns
+    -------
+    CertifyResult
+        With ``sector`` set; ``certificate`` a
+        :class:`~lmicons.sector_certificate.SectorCertificate`, ``counterexample`` a
+        :class:`~lmicons.sector_certificate.SectorCounterexample`.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("paper-example-2")
+    >>> certify_sector(gs, "0.4", "0.5,1").verdict.name, certify_sector(gs, "0.42", "0.5,1"
+    ...     ).verdict.name
+    ('CERTIFIED', 'DISPROVED')
+    """
+    t0 = time.perf_counter()
+    sec = as_sector(sector)
+    hq = to_level(h, "h")
+    rq = to_level(rho_c, "rho_c", positive=False)
+    kq = to_level(kappa, "kappa")
+    if not kq <= 1:
+        raise ArgumentError(f"kappa must be in (0, 1], got {kappa!r}")
+    if sec.is_linear:
+        from .decide import certify  # noqa: PLC0415 - decide dispatches here
+
+        g = sec.gamma1
+        r = certify(gs, g * hq, rho_c=rq / g, kappa=kq, use_sdp=use_sdp, falsify=falsify,
+                    falsify_max_length=falsify_max_length)
+        note = ("" if g == 1 else f" [the linear protocol with gain {fraction_str(g)}: decided "
+                f"as the linear system at gamma h = {fraction_str(g * hq)}]")
+        return replace(r, h=float(hq), rho_c=float(rq), h_exact=hq, rho_c_exact=rq,
+                       reason=r.reason + note, certificate=wrap_certificate(r.certificate, sec, hq),
+                       counterexample=wrap_counterexample(r.counterexample, sec, g),
+                       disproof=None if r.disproof is None or g == 1
+                       else _gain_disproof(r.disproof, g),
+                       sector=sec, seconds=time.perf_counter() - t0)
+
+    def result(verdict: Verdict, reason: str, **kw: Any) -> CertifyResult:
+        return CertifyResult(verdict, reason, float(hq), float(rq), float(kq), hq, rq, kq,
+                             seconds=time.perf_counter() - t0, graph_set=gs.name, sector=sec,
+                             **kw)
+
+    dis = _sector_disproof(gs, sec, hq, rq, kq)
+    if dis is not None:
+        return result(Verdict.DISPROVED, str(dis), disproof=dis)
+    if gs.undirected and rq == 0 and kq == 1:
+        cert = closed_form_certificate(gs, sec, hq)
+        res = cert.check()
+        if res.valid:
+            return result(Verdict.CERTIFIED, f"{_CLOSED_LABEL} proved exactly: {res.reason}",
+                          certificate=cert, check=res, method=_CLOSED_LABEL)
+    if not use_sdp:
+        return result(Verdict.INCONCLUSIVE, "no closed form applies and SDP is disabled "
+                      "(use_sdp=False)")
+    prob = SectorProblem(edge_forms(gs), ct=rq > 0, dt=True)
+    out = prob.solve(sec, h=float(hq), rho=float(rq), kappa=float(kq))
+    notes: list[str] = []
+    if out.accurate and out.margin is not None and out.margin > 0:
+        cert = _rational_certificate(gs, sec, _Cand(out.P, out.ct_multipliers,
+                                                    out.dt_multipliers), hq, rq, kq)
+        res = cert.check()
+        if res.valid:
+            return result(Verdict.CERTIFIED, f"{_SDP_LABEL} at h = {fraction_str(hq)} proved "
+                          f"exactly: {res.reason}", certificate=cert, check=res,
+                          method=_SDP_LABEL, sdp_solves=out.calls)
+        notes.append(f"the solver's candidate (margin t = {out.margin:.3e}) failed the exact "
+                     f"check: {res.reason}")
+    elif out.accurate:
+        notes.append(f"no S-procedure certificate found: the best SDP margin is "
+                     f"t = {out.margin:.3e} <= 0 (Clarabel)")
+    else:
+        notes.append(f"the SDP solver returned {out.status!r}: no usable candidate")
+    if falsify:
+        f = find_counterexample_sector(gs, hq, sec, max_length=falsify_max_length)
+        if f.counterexample is not None:
+            return result(Verdict.DISPROVED, f"{notes[0]}; and consensus fails: {f.reason}",
+                          counterexample=f.counterexample, method=_SDP_LABEL,
+                          sdp_solves=out.calls)
+        notes.append(f"the switching-cycle search for f(z) = {linear_text(sec.gamma2)} found "
+                     f"no counterexample either ({f.products} cycles of up to "
+                     f"{falsify_max_length} steps examined)")
+    return result(Verdict.INCONCLUSIVE, "; ".join(notes) + ". The S-procedure with a common "
+                  "quadratic V is only sufficient", method=_SDP_LABEL, sdp_solves=out.calls)
+
+
+# ---------------------------------------------------------------------------- the searches
+class _Bisection:
+    """Bisection with jumps on one level ``theta`` (feasible set ``[base, theta*)``): solve
+    at a trial level; an optimal answer with ``t > 0`` moves the lower end to the candidate's
+    own level, one with ``t < 0`` (or no answer) lowers the upper end (a solver claim)."""
+
+    def __init__(self, name: str, solve: Callable[[float], Any],
+                 own: Callable[[Any], float], lo: float, hi: float, rtol: float,
+                 max_solves: int, steps: list[SearchStep], progress: Progress | None) -> None:
+        self.name, self._solve, self._own = name, solve, own
+        self.lo, self.hi, self.rtol, self.max_solves = lo, hi, rtol, max_solves
+        self.hi_claimed = False
+        self.steps, self.progress = steps, progress
+        self.pool: list[tuple[float, _Cand]] = []
+        self.solves = 0
+
+    @property
+    def best(self) -> float:
+        return max((t for t, _ in self.pool), default=-math.inf)
+
+    def step(self, kind: str, theta: float) -> None:
+        out = self._solve(theta)
+        self.solves += out.calls
+        own = None
+        note = "no information at this step"
+        if out.accurate and out.margin > 0:
+            cand = _Cand(out.P, out.ct_multipliers, out.dt_multipliers)
+            own = self._own(cand)
+            if math.isfinite(own) and own > 0 and float(np.linalg.cond(out.P)) < 1e12:
+                self.pool.append((min(own, self.hi_limit), cand))
+                note = ""
+            else:
+                note = "the candidate certifies nothing here"
+            self.lo = max(self.lo, theta, own if own is not None and math.isfinite(own) else 0)
+        elif out.accurate:
+            self.hi, self.hi_claimed = theta, True
+            note = "no S-procedure certificate at this level (solver claim)"
+        else:
+            self.hi, self.hi_claimed = theta, True
+            note = "no answer: taken as the upper end (a solver claim)"
+        step = SearchStep(len(self.steps) + 1, kind, theta, out.status, out.margin, own,
+                          max(self.best, 0.0), self.hi, out.seconds,
+                          f"[{self.name}] {note}".strip())
+        self.steps.append(step)
+        if self.progress is not None:
+            self.progress(step)
+
+    def run(self, first: float | None = None) -> None:
+        self.hi_limit = self.hi
+        if first is not None and self.solves < self.max_solves:
+            self.step("probe", first)
+        while self.solves < self.max_solves and self.hi - self.lo > 0.5 * self.rtol * self.hi:
+            self.step("bisect", 0.5 * (self.lo + self.hi))
+
+
+def _certify_pool(bis: _Bisection, build: Callable[[_Cand, float, float], SectorCertificate | None],
+                  rtol: float) -> tuple[SectorCertificate | None, CheckResult | None]:
+    """Round the best pooled candidates to rationals and prove them exactly."""
+    last = None
+    for theta, cand in sorted(bis.pool, key=lambda p: -p[0])[:4]:
+        for slack in (rtol / 20, rtol / 5, rtol / 2):
+            cert = build(cand, theta, slack)
+            if cert is None:
+                break
+            res = cert.check()
+            last = res
+            bis.steps.append(SearchStep(len(bis.steps) + 1, "exact-check", theta,
+                                        "valid" if res.valid else "invalid", None, None,
+                                        bis.best, bis.hi, res.seconds,
+                                        f"[{bis.name}] " + (cand.label if res.valid
+                                                             else res.reason)))
+            if res.valid:
+                return cert, res
+    return None, last
+
+
+def _check_rtol(rtol: float) -> float:
+    try:
+        r = float(rtol)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"rtol must be a number, got {rtol!r}") from None
+    if not (0 < r < 0.5):
+        raise ArgumentError(f"rtol must be in (0, 0.5), got {rtol!r}")
+    return r
+
+
+def max_certified_h_sector(
+    gs: GraphSet,
+    sector: object,
+    *,
+    rtol: float = 1e-6,
+    max_solves: int = 40,
+    progress: Progress | None = None,
+    falsify: bool = True,
+    falsify_options: Mapping[str, Any] | None = None,
+) -> MaxHResult:
+    """:func:`lmicons.max_certified_h` for every coupling in a sector.
+
+    Returns
+    -------
+    MaxHResult
+        ``h_lo`` with its :class:`~lmicons.sector_certificate.SectorCertificate` (every
+        ``h in (0, h_lo]``), ``h_hi`` (the S-procedure's limit as the solver sees it, or
+        ``h_nec / gamma2``), ``h_fals`` with a
+        :class:`~lmicons.sector_certificate.SectorCounterexample`, ``h_nec`` = the linear
+        ``h_nec / gamma2`` (necessary: ``f = gamma2 z``) and, for undirected sets, Corollary
+        1's bound as ``paper_bound``.
+
+    Examples
+    --------
+    >>> r = max_certified_h_sector(GraphSet.example("paper-example-2"), "0.5,1")
+    >>> round(r.h_lo, 5), round(r.paper_bound, 4), r.sdp_solves, r.certificate.check().valid
+    (0.41549, 0.2077, 0, True)
+    """
+    t0 = time.perf_counter()
+    sec = as_sector(sector)
+    rtol = _check_rtol(rtol)
+    if isinstance(max_solves, bool) or not isinstance(max_solves, int) or max_solves < 1:
+        raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
+    opts = dict(falsify_options or {})
+    g1, g2 = sec.gamma1, sec.gamma2
+    if sec.is_linear:
+        from .search import max_certified_h  # noqa: PLC0415 - search dispatches here
+
+        r = max_certified_h(gs, rtol=rtol, max_solves=max_solves, progress=progress,
+                            falsify=falsify, falsify_options=falsify_options)
+        g = g1
+        if g == 1:
+            return replace(r, sector=sec, certificate=wrap_certificate(r.certificate, sec,
+                                                                       r.certificate.h)
+                           if r.certificate is not None else None,
+                           counterexample=wrap_counterexample(r.counterexample, sec, g))
+        cert = r.certificate
+
+        def sc(x: float | None, up: bool) -> float | None:
+            if x is None or not math.isfinite(x):
+                return x
+            q = Fraction(x) / g
+            return float_above(q) if up else float_below(q)
+
+        return replace(
+            r, sector=sec, h_lo=float_below(cert.h / g) if cert is not None else 0.0,
+            h_hi=sc(r.h_hi, True), h_hi_proved=sc(r.h_hi_proved, True), h_nec=r.h_nec / float(g),
+            h_fals=sc(r.h_fals, True),
+            paper_bound=None if r.paper_bound is None else r.paper_bound / float(g),
+            paper_theorem=None if r.paper_bound is None else "Corollary 1",
+            certificate=None if cert is None else wrap_certificate(cert, sec, cert.h / g),
+            counterexample=wrap_counterexample(r.counterexample, sec, g),
+            reason=r.reason + f" [the linear protocol with gain {fraction_str(g)}: every h "
+            f"above is the linear system's divided by {fraction_str(g)}]")
+
+    b = analytic_bounds(gs)
+    cor1 = nonlinear_protocol_bound(gs, g1, g2) if b.undirected and b.paper_bound else None
+    theorem = "Corollary 1" if cor1 is not None else None
+    steps: list[SearchStep] = []
+    nod = spanning_tree_disproof(gs)
+    if nod is not None:
+        return MaxHResult(Verdict.DISPROVED, 0.0, 0.0, "none", 0.0, cor1, theorem, 0, None, (),
+                          f"no h > 0 works: {nod}", rtol, time.perf_counter() - t0,
+                          graph_set=gs.name, disproof=nod, sector=sec)
+    nec_lin = h_nec_upper(gs, b.h_nec_graph)          # proved: DT mode fails at gain g2
+    nec_up = float_above(Fraction(nec_lin) / g2)
+    h_nec = b.h_nec / float(g2)
+    solves = 0
+    limit = closed_form_limit(gs, sec)
+    cert: SectorCertificate | None = None
+    res: CheckResult | None = None
+    hi, basis = nec_up, "h_nec/gamma2"
+    if limit is not None:
+        for slack in (rtol / 20, rtol / 5, rtol / 2):
+            hq = round_down(limit * (1 - slack))
+            c = closed_form_certificate(gs, sec, hq)
+            res = c.check()
+            steps.append(SearchStep(len(steps) + 1, "candidate", float(hq), "no-sdp", None,
+                                    limit, float(hq) if res.valid else 0.0, hi, res.seconds,
+                                    f"[h] {_CLOSED_LABEL}: exact check "
+                                    f"{'valid' if res.valid else 'invalid'}"))
+            if progress is not None:
+                progress(steps[-1])
+            if res.valid:
+                cert = c
+                break
+    if cert is None:
+        forms = edge_forms(gs)
+        prob = SectorProblem(forms, ct=False, dt=True)
+
+        def build(cand: _Cand, theta: float, slack: float) -> SectorCertificate | None:
+            hq = round_down(theta * (1 - slack))
+            return None if hq <= 0 else _rational_certificate(gs, sec, cand, hq, Fraction(0),
+                                                              Fraction(1))
+
+        bis = _Bisection("h", lambda th: prob.solve(sec, h=th),
+                         lambda c: own_h(c.P, c.mus, prob.orth, sec), 0.0, h_nec, rtol,
+                         max_solves, steps, progress)
+        bis.run(first=h_nec * (1 - 0.5 * rtol))
+        solves = prob.solves
+        cert, res = _certify_pool(bis, build, rtol)
+        if bis.hi_claimed and bis.hi < nec_up:
+            hi, basis = bis.hi, "s-procedure"
+    seconds = time.perf_counter() - t0
+    common: dict[str, Any] = dict(graph_set=gs.name, h_hi_proved=nec_up,
+                                  h_hi_proved_basis="h_nec/gamma2", sector=sec)
+    if cert is None:
+        why = res.reason if res is not None else "no candidate certifies any h > 0"
+        r = MaxHResult(Verdict.INCONCLUSIVE, 0.0, hi, basis, h_nec, cor1, theorem, solves, None,
+                       tuple(steps), f"no certificate: {why}", rtol, seconds, **common)
+    else:
+        h_lo = float_below(cert.h)
+        if h_lo >= hi:
+            hi, basis = nec_up, "h_nec/gamma2"
+        gap = (hi - h_lo) / hi if hi > 0 else 0.0
+        parts = [f"h_lo proved exactly for every f in the sector {sec} (every h in (0, h_lo])"]
+        if limit is not None:
+            parts.append(f"undirected: min_s 2 / (gamma2 lambda_n(L_s)) = {limit:.10g} is the "
+                         f"exact limit (V = |y|^2 with explicit multipliers proves every h "
+                         f"below it, no SDP; f(z) = {linear_text(g2)} is in the class and "
+                         f"disproves it above)")
+        if basis == "s-procedure":
+            parts.append("h_hi: Clarabel finds no S-procedure certificate with a common "
+                         "quadratic V there (a solver claim about the method, not a proof)")
+            parts.append(f"consensus itself may hold up to h_nec / gamma2 = {h_nec:.10g}")
+        else:
+            parts.append(f"h_hi = h_nec / gamma2: with f(z) = {linear_text(g2)} the DT mode "
+                         f"of graph {b.h_nec_graph} alone fails from there on")
+        if cor1 is not None:
+            parts.append(f"Corollary 1 guarantees only h < {cor1:.10g} "
+                         f"(h_lo is {h_lo / cor1:.4g} times that)")
+        parts.append(f"relative gap {gap:.1e}")
+        reason = "; ".join(parts)
+        if gap > rtol:
+            reason += (f". The bracket is wider than rtol = {rtol:g}: the search stopped after "
+                       f"{solves} solves")
+        r = MaxHResult(Verdict.CERTIFIED, h_lo, hi, basis, h_nec, cor1, theorem, solves, cert,
+                       tuple(steps), reason, rtol, seconds, **common)
+    if not falsify:
+        return r
+    return _with_falsification(gs, sec, r, t0, opts, Fraction(nec_lin))
+
+
+def _with_falsification(gs: GraphSet, sec: Sector, r: MaxHResult, t0: float,
+                        options: dict[str, Any], nec_lin: Fraction) -> MaxHResult:
+    """``h_fals``: the smallest ``h`` at which ``f(z) = gamma2 z`` has a checked diverging
+    cycle (the linear search at ``gamma2 h``; ``nec_lin`` is the proved linear ``h_nec``
+    bound, where a single DT mode fails)."""
+    from .falsify import smallest_falsified_h  # noqa: PLC0415 - keeps the import graph flat
+
+    t1 = time.perf_counter()
+    g2 = sec.gamma2
+    if not nec_lin > 0:
+        return r
+    lo = g2 * r.certificate.h if r.certificate is not None else nec_lin * Fraction(1, 10**6)
+    if lo >= nec_lin:
+        lo = nec_lin * (1 - Fraction(1, 10**12))
+    options.setdefault("max_length", 16)
+    if "norm" not in options and r.certificate is not None:
+        options["norm"] = r.certificate.P_orthonormal()
+    if gs.undirected:  # the closed form is the limit: one single-mode check settles h_fals
+        cex, runs = None, []
+        for g in gs.graph_names:
+            c = check_cycle(gs, nec_lin, [("DT", g)])
+            if c.valid:
+                cex = Counterexample(gs, nec_lin, (("DT", g),), c)
+                break
+    else:
+        cex, runs = smallest_falsified_h(gs, lo, nec_lin, **options)
+    secs = time.perf_counter() - t1
+    products = sum(x.products for x in runs)
+    if cex is None:
+        return replace(r, reason=r.reason + f"; no counterexample found below h_nec / gamma2 "
+                       f"({len(runs)} searches)", falsify_searches=len(runs),
+                       falsify_products=products, falsify_seconds=secs,
+                       seconds=time.perf_counter() - t0)
+    scex = wrap_counterexample(cex, sec, g2)
+    assert scex is not None
+    h_fals = float_above(scex.h)
+    gap = (h_fals - r.h_lo) / h_fals
+    lo_text = decimal_str(r.certificate.h if r.certificate is not None else r.h_lo, up=False)
+    note = (f"; h_fals = {decimal_str(scex.h, up=True)}: with f(z) = {linear_text(g2)} the "
+            f"cycle {cycle_str(scex.cycle)} does not converge there "
+            f"({cex.evidence.method}), so the true limit for the sector lies in "
+            f"[{lo_text}, {decimal_str(scex.h, up=True)}] (relative width {gap:.1e})")
+    return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=scex,
+                   falsify_searches=len(runs), falsify_products=products,
+                   falsify_seconds=secs, seconds=time.perf_counter() - t0)
+
+
+# ---------------------------------------------------------------------------- rates
+_MAX_EXPONENT = 50.0
+
+
+def _exponent(kappa: float) -> float:
+    if not kappa < 1:
+        return -math.inf
+    return _MAX_EXPONENT if kappa <= math.exp(-2 * _MAX_EXPONENT) else -0.5 * math.log(kappa)
+
+
+def _kappa_up(kappa: float, slack: float) -> Fraction:
+    k = max(kappa, math.exp(-2 * _MAX_EXPONENT)) ** (1 - slack)
+    return min(Fraction(1), round_up(k, digits=15))
+
+
+def max_decay_rate_sector(
+    gs: GraphSet,
+    h: object,
+    sector: object,
+    *,
+    rtol: float = 1e-6,
+    max_solves: int = 40,
+    progress: Progress | None = None,
+) -> DecayRateResult:
+    """:func:`lmicons.max_decay_rate` for every coupling in a sector.
+
+    Three bisections on the S-procedure LMI (CT rate with consensus, DT factor, combined rate
+    of one ``(P, multipliers)``), each candidate proved exactly. The mode-wise limits are the
+    linear protocol's at the gains that bound them: ``rho_c <= gamma1 min Re(lambda)`` (slowest
+    CT gain) and ``kappa >= max_{gamma in {gamma1, gamma2}} max |1 - gamma h lambda|^2``.
+
+    Returns
+    -------
+    DecayRateResult
+        With ``sector`` set and :class:`~lmicons.sector_certificate.SectorCertificate`
+        certificates.
+
+    Examples
+    --------
+    >>> r = max_decay_rate_sector(GraphSet.example("path-3"), "0.3", "0.5,1", rtol=1e-3)
+    >>> r.verdict.name, r.certificate.check().valid, 0 < r.alpha <= r.alpha_limit
+    ('CERTIFIED', True, True)
+    """
+    t0 = time.perf_counter()
+    sec = as_sector(sector)
+    hq = to_level(h, "h")
+    rtol = _check_rtol(rtol)
+    if isinstance(max_solves, bool) or not isinstance(max_solves, int) or max_solves < 1:
+        raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
+    g1, g2 = sec.gamma1, sec.gamma2
+    hf = float(hq)
+    if sec.is_linear:
+        from .search import max_decay_rate  # noqa: PLC0415 - search dispatches here
+
+        g = g1
+        r = max_decay_rate(gs, g * hq, rtol=rtol, max_solves=max_solves, progress=progress)
+
+        def w(c: Any) -> SectorCertificate | None:
+            return wrap_certificate(c, sec, hq)
+
+        a_lim = None if r.alpha_limit is None else min(
+            float(g) * r.rho_c_limit, _exponent(r.kappa_limit))
+        ac = w(r.certificate)
+        return replace(r, h=hf, rho_c=r.rho_c * float(g) if r.rho_c_certificate is None else
+                       float_below(r.rho_c_certificate.rho_c * g), rho_c_limit=r.rho_c_limit
+                       * float(g), alpha=ac.alpha if ac is not None else 0.0, alpha_limit=a_lim,
+                       certificate=ac, rho_c_certificate=w(r.rho_c_certificate),
+                       kappa_certificate=w(r.kappa_certificate), sector=sec, paper_rates=None,
+                       reason=r.reason + ("" if g == 1 else f" [the linear protocol with gain "
+                                          f"{fraction_str(g)}, decided at gamma h]"))
+    b1, b2 = analytic_bounds(gs, g1 * hq), analytic_bounds(gs, g2 * hq)
+    rho_lim = float(g1) * b1.rho_c_limit
+    kap_lim = max(b1.kappa_limit, b2.kappa_limit)
+    th_lim = _exponent(kap_lim)
+    a_lim = min(rho_lim, th_lim) if th_lim > -math.inf else None
+    dis = _sector_disproof(gs, sec, hq)
+    if dis is not None:
+        return DecayRateResult(Verdict.DISPROVED, hf, 0.0, 1.0, 0.0, rho_lim, kap_lim, a_lim,
+                               None, None, None, 0, (), f"no consensus at h = {hq} for the "
+                               f"sector {sec}: {dis}", time.perf_counter() - t0,
+                               graph_set=gs.name, disproof=dis, sector=sec)
+    forms = edge_forms(gs)
+    problems: dict[bool, SectorProblem] = {}
+
+    def problem(ct: bool) -> SectorProblem:
+        if ct not in problems:
+            problems[ct] = SectorProblem(forms, ct=ct, dt=True)
+        return problems[ct]
+
+    steps: list[SearchStep] = []
+    orth = [ef.orthonormal() for ef in forms]
+
+    def rates(c: _Cand) -> tuple[float, float]:
+        return own_rates(c.P, c.lams, c.mus, orth, sec, hf)
+
+    def consensus(c: _Cand) -> bool:
+        return own_h(c.P, c.mus, orth, sec) > hf
+
+    def own_rho(c: _Cand) -> float:
+        return rates(c)[0] if consensus(c) else -math.inf
+
+    def own_kap(c: _Cand) -> float:
+        return _exponent(rates(c)[1])
+
+    def own_alpha(c: _Cand) -> float:
+        rho, kap = rates(c)
+        return min(rho, _exponent(kap))
+
+    def run(name: str, ct: bool, levels: Callable[[float], dict[str, float]],
+            own: Callable[[_Cand], float], limit: float,
+            exact: Callable[[_Cand, float, float], tuple[Fraction, Fraction]]
+            ) -> tuple[_Bisection, SectorCertificate | None]:
+        prob = problem(ct)
+        bis = _Bisection(name, lambda th: prob.solve(sec, h=hf, **levels(th)), own, 0.0, limit,
+                         rtol, max_solves, steps, progress)
+        if limit > 0 and math.isfinite(limit):
+            bis.run(first=limit * (1 - 0.5 * rtol))
+
+        def build(cand: _Cand, theta: float, slack: float) -> SectorCertificate | None:
+            rq, kq = exact(cand, theta, slack)
+            return _rational_certificate(gs, sec, cand, hq, rq, kq)
+
+        cert, _ = _certify_pool(bis, build, rtol)
+        return bis, cert
+
+    kb, kc = run("kappa", False, lambda th: {"kappa": math.exp(-2 * th)}, own_kap, th_lim,
+                 lambda c, th, s: (Fraction(0), _kappa_up(math.exp(-2 * th), s)))
+    rb, rc = run("rho_c", True, lambda th: {"rho": th}, own_rho, rho_lim,
+                 lambda c, th, s: (max(Fraction(0), round_down(th * (1 - s))), Fraction(1)))
+
+    def exact_alpha(c: _Cand, th: float, s: float) -> tuple[Fraction, Fraction]:
+        rho, kap = rates(c)
+        return max(Fraction(0), round_down(min(rho, th) * (1 - s))), _kappa_up(
+            max(kap, math.exp(-2 * th)), s)
+
+    ab, ac = run("alpha", True, lambda th: {"rho": th, "kappa": math.exp(-2 * th)}, own_alpha,
+                 a_lim if a_lim is not None else rho_lim, exact_alpha)
+    if ac is not None and (rc is None or ac.rho_c > rc.rho_c):
+        rc = ac
+    if ac is not None and (kc is None or ac.kappa < kc.kappa):
+        kc = ac
+    total = sum(p.solves for p in problems.values())
+    seconds = time.perf_counter() - t0
+    rho = float_below(rc.rho_c) if rc else 0.0
+    kap = float_above(kc.kappa) if kc else 1.0
+    alpha = ac.alpha if ac else 0.0
+    if ac is None:
+        return DecayRateResult(Verdict.INCONCLUSIVE, hf, rho, kap, 0.0, rho_lim, kap_lim, a_lim,
+                               None, rc, kc, total, tuple(steps), "no S-procedure certificate "
+                               "of a combined rate at this h", seconds, graph_set=gs.name,
+                               sector=sec)
+    reason = (f"every rate proved exactly for every f in the sector {sec}; the mode-wise "
+              f"limits are those of the linear couplings gamma1 z (CT) and gamma1 z, gamma2 z "
+              f"(DT), which are in the class")
+    return DecayRateResult(Verdict.CERTIFIED, hf, rho, kap, alpha, rho_lim, kap_lim, a_lim, ac,
+                           rc, kc, total, tuple(steps), reason, seconds, graph_set=gs.name,
+                           sector=sec)
+
+
+# ---------------------------------------------------------------------------- falsify
+def find_counterexample_sector(
+    gs: GraphSet,
+    h: object,
+    sector: object,
+    *,
+    taus: Sequence[object] | None = None,
+    **options: Any,
+) -> FalsifyResult:
+    """:func:`lmicons.find_counterexample` for a sector: the search for the coupling
+    ``f(z) = gamma2 z`` (the linear search at ``gamma2 h``, CT durations ``gamma2 tau``).
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : rational-like
+    sector : Sector, pair or "G1,G2"
+    taus : sequence, optional
+        CT durations of the nonlinear protocol (default ``h/2`` and ``2h``).
+    **options
+        ``max_length``, ``modes``, ``norm``, ``max_level``, ``max_checks`` as in
+        :func:`lmicons.find_counterexample`.
+
+    Returns
+    -------
+    FalsifyResult
+        In the nonlinear protocol's terms (``h``, cycles and durations), with ``sector`` set
+        and a :class:`~lmicons.sector_certificate.SectorCounterexample`.
+
+    Examples
+    --------
+    >>> r = find_counterexample_sector(GraphSet.example("path-3"), "0.7", "0.5,1")
+    >>> r.verdict.name, r.counterexample.gain
+    ('DISPROVED', Fraction(1, 1))
+    """
+    from .falsify import find_counterexample  # noqa: PLC0415 - falsify dispatches here
+
+    sec = as_sector(sector)
+    hq = to_level(h, "h")
+    g = sec.gamma2
+    lin_taus = None if taus is None else [g * to_level(t, f"taus[{i}]")
+                                          for i, t in enumerate(taus)]
+    r = find_counterexample(gs, g * hq, taus=lin_taus, **options)
+
+    def sc(c: tuple | None) -> tuple | None:
+        return None if c is None else scale_cycle(c, 1 / g)
+
+    prefix = f"with f(z) = {linear_text(g)} (in the sector {sec}): "
+    return replace(r, h=float(hq), h_exact=hq, taus=tuple(t / g for t in r.taus),
+                   cycle=sc(r.cycle), best_cycle=sc(r.best_cycle) or (), candidate=sc(r.candidate),
+                   counterexample=wrap_counterexample(r.counterexample, sec, g),
+                   reason=prefix + r.reason, sector=sec)
