@@ -169,6 +169,8 @@ def plot_simulation(
     fig.axes[-1].set_xlabel("t = t_c + t_d")
     if title is None:
         title = f"{result.graph_set}: switched consensus at h = {fraction_str(result.h)}"
+        if getattr(result, "coupling", None) is not None:
+            title += f", f(z) = {result.coupling}"
     fig.suptitle(title)
     if path is not None:
         fig.savefig(Path(path), dpi=150)

@@ -114,6 +114,11 @@ class SimulationResult:
         ``V(0) exp(-2 rho_c t_c) kappa^{t_d}`` at each sample.
     rho_c, kappa : Fraction or None
         The certificate's rates.
+    coupling : str or None
+        For a run of the nonlinear protocol (:mod:`lmicons.sector_simulate`): the coupling
+        ``f`` (its formula); None for the linear protocol.
+    sector : Sector or None
+        The sector the coupling's values were checked against.
 
     Examples
     --------
@@ -143,6 +148,8 @@ class SimulationResult:
     V_bound: np.ndarray | None = None
     rho_c: Fraction | None = None
     kappa: Fraction | None = None
+    coupling: str | None = None
+    sector: Any = None
 
     @property
     def final_time(self) -> float:
@@ -192,6 +199,8 @@ class SimulationResult:
             "dt_steps": lst(self.dt_steps), "V": lst(self.V), "V_bound": lst(self.V_bound),
             "rho_c": q(self.rho_c), "kappa": q(self.kappa),
             "bound_respected": self.bound_respected,
+            "coupling": self.coupling,
+            "sector": None if self.sector is None else self.sector.to_dict(),
         }
 
     def __str__(self) -> str:
@@ -202,6 +211,8 @@ class SimulationResult:
                  f"{s.dt_steps} DT step(s)), {len(self.times)} samples",
                  f"  final time {self.final_time:.6g}, disagreement "
                  f"{self.disagreement[0]:.4g} -> {self.disagreement[-1]:.4g}"]
+        if self.coupling is not None:
+            lines.insert(1, f"  nonlinear protocol: f(z) = {self.coupling} (sector {self.sector})")
         if self.V is not None:
             ok = "respected" if self.bound_respected else "VIOLATED"
             lines.append(f"  certified bound V(0) exp(-2 rho_c t_c) kappa^t_d (rho_c = "
@@ -269,6 +280,8 @@ def simulate(
     dt_duration: float = 1.0,
     certificate: Certificate | None = None,
     check_certificate: bool = True,
+    coupling: Any = None,
+    sector: object = None,
 ) -> SimulationResult:
     """Run the switched system along a schedule.
 
@@ -294,6 +307,15 @@ def simulate(
         Re-prove the certificate exactly first (default): an invalid one is refused, so
         ``V_bound`` is always a proved bound. With False it is used as given (to test a
         claim against a run).
+    coupling : str, Coupling or callable, optional
+        Run the paper's nonlinear protocol ``u_i = sum_j a_ij f(x_j - x_i)`` with this
+        coupling instead (a built-in name such as ``"tanh"``, see
+        :data:`lmicons.sector.COUPLINGS`): :func:`lmicons.sector_simulate.simulate_coupled`,
+        CT segments by ``scipy.integrate.solve_ivp`` (rtol 1e-10), DT steps as the protocol
+        says; ``certificate`` is then a :class:`~lmicons.sector_certificate.SectorCertificate`.
+    sector : Sector, pair or "G1,G2", optional
+        The coupling's sector (its values are checked against it); alone it means
+        ``coupling="tanh"``.
 
     Returns
     -------
@@ -332,6 +354,12 @@ def simulate(
     vector is re-centred at every segment start (see the module docstring); the disagreement
     and ``V`` then keep their relative accuracy over long runs.
     """
+    if coupling is not None or sector is not None:
+        from .sector_simulate import simulate_coupled  # noqa: PLC0415 - no import cycle
+
+        return simulate_coupled(gs, h, schedule, x0, coupling=coupling, sector=sector,
+                                samples_per_unit=samples_per_unit, dt_duration=dt_duration,
+                                certificate=certificate, check_certificate=check_certificate)
     if not isinstance(gs, GraphSet):
         raise ArgumentError(f"gs must be a GraphSet, got {type(gs).__name__}")
     hq = to_level(h, "h")
