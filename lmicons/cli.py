@@ -25,6 +25,8 @@ from .graphs import GraphSet, example_names, example_path
 from .jsonio import dumps
 from .results import SearchStep, Verdict
 from .search import max_certified_h, max_decay_rate
+from .sector import Sector
+from .sector_certificate import SectorCertificate, SectorCounterexample
 
 EXIT = {Verdict.CERTIFIED: 0, Verdict.DISPROVED: 1, Verdict.INCONCLUSIVE: 3}
 USAGE_ERROR = 2
@@ -96,6 +98,12 @@ def _save(args: argparse.Namespace, cert: Any, err: TextIO, *, dest: str = "save
             err.write(f"lmicons: {what} written to {path}\n")
 
 
+def _sector(args: argparse.Namespace) -> Sector | None:
+    """The ``--sector G1,G2`` option (None when absent); a bad value is an input error."""
+    text = getattr(args, "sector", None)
+    return None if text is None else Sector.parse(text)
+
+
 def _cmd_bounds(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     b = analytic_bounds(_graphs(args.graphs), args.h)
     _emit(args, b, out)
@@ -104,7 +112,7 @@ def _cmd_bounds(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def _cmd_certify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     r = certify(_graphs(args.graphs), args.h, rho_c=args.rho_c, kappa=args.kappa,
-                use_sdp=not args.no_sdp, falsify=not args.no_falsify)
+                use_sdp=not args.no_sdp, falsify=not args.no_falsify, sector=_sector(args))
     _emit(args, r, out)
     _save(args, r.certificate, err)
     _save(args, r.counterexample, err, dest="save_counterexample", what="counterexample")
@@ -112,11 +120,12 @@ def _cmd_certify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 
 def _cmd_max_h(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    sector = _sector(args)
     prog = _Progress(err, not args.quiet)
     try:
         r = max_certified_h(_graphs(args.graphs), rtol=args.rtol, max_solves=args.max_solves,
                             progress=prog, falsify=not args.no_falsify,
-                            falsify_options={"max_length": args.max_length})
+                            falsify_options={"max_length": args.max_length}, sector=sector)
     finally:
         prog.done()
     _emit(args, r, out)
@@ -133,7 +142,7 @@ def _cmd_falsify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     taus = None if args.tau is None else [t for t in args.tau.split(",") if t.strip()]
     r = find_counterexample(_graphs(args.graphs), args.h, max_length=args.max_length,
                             taus=taus, modes=args.modes, norm=args.norm,
-                            max_level=args.max_level)
+                            max_level=args.max_level, sector=_sector(args))
     _emit(args, r, out)
     _save(args, r.counterexample, err, what="counterexample")
     return EXIT[r.verdict]
@@ -143,6 +152,12 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from .simulate import Schedule, simulate  # noqa: PLC0415 - keeps 'lmicons --help' light
 
     gs = _graphs(args.graphs)
+    sector = _sector(args)
+    if args.coupling is not None and sector is None:
+        raise LmiconsError("--coupling needs --sector G1,G2 (the class the coupling lies in)")
+    coupling = None if sector is None else (args.coupling or "tanh")
+    if sector is not None:
+        sector.coupling(coupling)  # an unknown name is an input error before any work
     if args.schedule is not None and args.random is not None:
         raise LmiconsError("give either --schedule F or --random SEED, not both")
     if args.schedule is not None:
@@ -159,14 +174,18 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     cert, note = None, ""
     if args.certificate is not None:
         cert = load_certificate(args.certificate)
-        if isinstance(cert, Counterexample):
+        if isinstance(cert, (Counterexample, SectorCounterexample)):
             raise LmiconsError(f"{args.certificate}: a counterexample, not a certificate")
+        if (sector is not None) != isinstance(cert, SectorCertificate):
+            raise LmiconsError(f"{args.certificate}: a run with --sector needs a sector "
+                               "certificate, a linear run a linear one")
     elif not args.no_bound:
-        rate = max_decay_rate(gs, args.h)
+        rate = max_decay_rate(gs, args.h, sector=sector)
         cert = rate.certificate
         if cert is None:
             note = f"no certified decay bound at this h: {rate.reason}"
-    res = simulate(gs, args.h, sched, x0, certificate=cert, dt_duration=args.dt_duration)
+    res = simulate(gs, args.h, sched, x0, certificate=cert, dt_duration=args.dt_duration,
+                   coupling=coupling, sector=sector)
     if args.save_schedule:
         sched.save(args.save_schedule)
         err.write(f"lmicons: schedule written to {args.save_schedule}\n")
@@ -191,7 +210,7 @@ def _cmd_rate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     prog = _Progress(err, not args.quiet)
     try:
         r = max_decay_rate(_graphs(args.graphs), args.h, rtol=args.rtol,
-                           max_solves=args.max_solves, progress=prog)
+                           max_solves=args.max_solves, progress=prog, sector=_sector(args))
     finally:
         prog.done()
     _emit(args, r, out)
@@ -210,7 +229,8 @@ def _cmd_check(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             out.write(f"INVALID: {exc}\n")
         return 1
     # a counterexample was already re-proved while loading (its evidence is recomputed)
-    res = cert.evidence if isinstance(cert, Counterexample) else cert.check()
+    res = (cert.evidence if isinstance(cert, (Counterexample, SectorCounterexample))
+           else cert.check())
     if args.json:
         d = res.to_dict()
         d["claim"] = cert.claim
@@ -270,6 +290,11 @@ def build_parser() -> argparse.ArgumentParser:
     def common(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("--json", action="store_true", help="machine-readable output")
 
+    def sector_opt(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--sector", metavar="G1,G2", default=None,
+                        help="the paper's nonlinear protocol: every odd coupling f with "
+                             "G1 z <= f(z) <= G2 z for z > 0 (e.g. 0.5,1)")
+
     sp = sub.add_parser("bounds", help="the paper's analytic bounds and h_nec")
     sp.add_argument("graphs", metavar="GRAPHS")
     sp.add_argument("--h", default=None, help="also evaluate the rate formulas at this h")
@@ -287,6 +312,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--save", metavar="F", help="write the certificate to F (JSON)")
     sp.add_argument("--save-counterexample", metavar="F",
                     help="write the counterexample (a diverging switching cycle) to F")
+    sector_opt(sp)
     common(sp)
     sp.set_defaults(func=_cmd_certify)
 
@@ -303,6 +329,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="longest switching cycle searched for h_fals (16)")
     sp.add_argument("--save-counterexample", metavar="F",
                     help="write the counterexample at h_fals to F (JSON)")
+    sector_opt(sp)
     common(sp)
     sp.set_defaults(func=_cmd_max_h)
 
@@ -321,6 +348,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--max-level", type=_positive_int, default=20000,
                     help="products kept per cycle length (20000)")
     sp.add_argument("--save", metavar="F", help="write the counterexample to F (JSON)")
+    sector_opt(sp)
     common(sp)
     sp.set_defaults(func=_cmd_falsify)
 
@@ -344,6 +372,10 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--no-bound", action="store_true", help="no V panel (no certificate)")
     sp.add_argument("--plot", metavar="OUT.png", help="write the figure there")
     sp.add_argument("--save-schedule", metavar="F", help="write the schedule to F (JSON)")
+    sector_opt(sp)
+    sp.add_argument("--coupling", metavar="NAME", default=None,
+                    help="with --sector: the coupling f to run (tanh, sat, rational, wavy, "
+                         "lower, upper; default tanh)")
     common(sp)
     sp.set_defaults(func=_cmd_simulate)
 
@@ -354,6 +386,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--max-solves", type=int, default=40, help="SDP budget per search (40)")
     sp.add_argument("--save", metavar="F", help="write the combined-rate certificate to F")
     sp.add_argument("--quiet", action="store_true", help="no progress line")
+    sector_opt(sp)
     common(sp)
     sp.set_defaults(func=_cmd_rate)
 
