@@ -12,4 +12,5 @@ lmicons rate    paper-example-2 --h 0.01   --quiet --save proofs/paper-example-2
 lmicons rate    path-3          --h 0.6    --quiet --save proofs/path-3-rate-h0.6.json
 lmicons max-h   directed-switching-pair --quiet --save proofs/directed-switching-pair-max-h.json \
                 --save-counterexample proofs/directed-switching-pair-counterexample.json
+lmicons max-h   paper-example-2 --sector 0.5,1 --quiet --save proofs/paper-example-2-sector-max-h.json
 for f in proofs/*.json; do lmicons check "$f" > /dev/null && echo "valid: $f"; done

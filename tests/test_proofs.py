@@ -108,3 +108,16 @@ def test_directed_switching_pair_is_beyond_each_mode():
     """The pair's certified h is below each graph's own limit (0.811171) and above 0.75."""
     cert = _cert("directed-switching-pair-max-h.json")
     assert 0.750 < float(cert.h) < 0.8111
+
+
+def test_example_2_sector_claims():
+    """Corollary 1's protocol on Example 2 with (1/2, 1): the sector certificate is within
+    1e-6 of min_s 2/(gamma2 lambda_n(L_s)) (numpy) and twice Corollary 1's bound."""
+    cert = _cert("paper-example-2-sector-max-h.json")
+    assert isinstance(cert, lmicons.SectorCertificate)
+    assert cert.sector == lmicons.Sector("1/2", 1)
+    g1, g2 = float(cert.sector.gamma1), float(cert.sector.gamma2)
+    limit = min(2 / (g2 * max(e.real for e in ev)) for ev in _eigs(cert.graph_set))
+    assert limit * (1 - 1e-6) <= float(cert.h) < limit
+    cor1 = g1 / g2 ** 2 * min(2 / max(e.real for e in ev) for ev in _eigs(cert.graph_set))
+    assert round(cor1, 4) == 0.2077 and float(cert.h) > 2 * cor1 * (1 - 1e-6)
