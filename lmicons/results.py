@@ -191,6 +191,12 @@ class CertifyResult:
     method : str
     sdp_solves : int
     seconds : float
+    sector : Sector or None
+        For the nonlinear protocol (``certify(..., sector=)``): the class of couplings the
+        claim is about; ``certificate`` is then a
+        :class:`~lmicons.sector_certificate.SectorCertificate` and ``counterexample`` a
+        :class:`~lmicons.sector_certificate.SectorCounterexample`. None for the linear
+        protocol.
 
     Examples
     --------
@@ -299,6 +305,11 @@ class MaxHResult:
     rtol : float
     seconds : float
     disproof : Disproof or None
+    sector : Sector or None
+        For ``max_certified_h(..., sector=)``: ``h_lo`` holds for every coupling in the
+        sector, ``h_nec`` is the linear ``h_nec / gamma2``, ``h_fals`` comes from the linear
+        coupling ``gamma2 z``, ``paper_bound`` is Corollary 1's (undirected sets). None for
+        the linear protocol.
 
     Examples
     --------
@@ -444,6 +455,8 @@ class DecayRateResult:
     trace : tuple of SearchStep
     reason : str
     seconds : float
+    sector : Sector or None
+        For ``max_decay_rate(..., sector=)``: the rates hold for every coupling in the sector.
 
     Examples
     --------
@@ -555,6 +568,9 @@ class FalsifyResult:
     counterexample : Counterexample or None
     candidate : tuple or None
         A cycle floating point says grows, whose rigorous check failed (INCONCLUSIVE).
+    sector : Sector or None
+        For ``find_counterexample(..., sector=)``: the search was made for the coupling
+        ``gamma2 z`` (in the sector); cycles and durations are the nonlinear protocol's.
 
     Examples
     --------

@@ -103,9 +103,14 @@ class Sector:
             raise ArgumentError(f"sector: need 0 < gamma1 <= gamma2, got gamma1 = "
                                 f"{fraction_str(g1)}, gamma2 = {fraction_str(g2)}")
         for name, g in (("gamma1", g1), ("gamma2", g2)):
-            if not (0.0 < float(g) < math.inf):
-                raise ArgumentError(f"sector: {name} = {fraction_str(g)} is out of floating-"
-                                    "point range")
+            try:
+                gf = float(g)
+            except OverflowError:
+                gf = math.inf
+            if not (0.0 < gf < math.inf):
+                e = math.log10(g.numerator) - math.log10(g.denominator)
+                raise ArgumentError(f"sector: {name} = about 10^{e:.0f} is out of "
+                                    "floating-point range")
         object.__setattr__(self, "gamma1", g1)
         object.__setattr__(self, "gamma2", g2)
 

@@ -339,6 +339,7 @@ class _Bisection:
         self.name, self._solve, self._own = name, solve, own
         self.lo, self.hi, self.rtol, self.max_solves = lo, hi, rtol, max_solves
         self.hi_claimed = False
+        self.hi_limit = hi
         self.steps, self.progress = steps, progress
         self.pool: list[tuple[float, _Cand]] = []
         self.solves = 0
@@ -446,6 +447,13 @@ def max_certified_h_sector(
     rtol = _check_rtol(rtol)
     if isinstance(max_solves, bool) or not isinstance(max_solves, int) or max_solves < 1:
         raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
+    if falsify_options is not None and not isinstance(falsify_options, Mapping):
+        raise ArgumentError(f"falsify_options must be a mapping, got "
+                            f"{type(falsify_options).__name__}")
+    for key in ("max_length", "max_searches", "max_level", "max_checks"):
+        v = (falsify_options or {}).get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+            raise ArgumentError(f"falsify_options[{key!r}] must be an integer >= 1, got {v!r}")
     opts = dict(falsify_options or {})
     g1, g2 = sec.gamma1, sec.gamma2
     if sec.is_linear:
@@ -767,6 +775,13 @@ def max_decay_rate_sector(
     reason = (f"every rate proved exactly for every f in the sector {sec}; the mode-wise "
               f"limits are those of the linear couplings gamma1 z (CT) and gamma1 z, gamma2 z "
               f"(DT), which are in the class")
+    short = [name for name, got, lim in (("rho_c", rho, rho_lim), ("alpha", alpha, a_lim or 0.0))
+             if lim > 0 and got < lim * (1 - rtol)]
+    if kc is not None and _exponent(kap) < th_lim * (1 - rtol):
+        short.append("kappa")
+    if short:
+        reason += (f"; {', '.join(short)} stayed more than rtol = {rtol:g} from the limit (the "
+                   "S-procedure with a common quadratic V is only sufficient)")
     return DecayRateResult(Verdict.CERTIFIED, hf, rho, kap, alpha, rho_lim, kap_lim, a_lim, ac,
                            rc, kc, total, tuple(steps), reason, seconds, graph_set=gs.name,
                            sector=sec)

@@ -149,7 +149,7 @@ def test_sector_is_exact_validated_and_public():
 
 
 @pytest.mark.parametrize("args", [(0, 1), (-1, 1), (1, "1/2"), ("nan", 1), (1, "inf"),
-                                  ("a", 1), (True, 1)])
+                                  ("a", 1), (True, 1), (1, "1e400"), ("1e-400", 1)])
 def test_bad_sector_is_an_argument_error(args):
     """Invalid sectors raise ArgumentError (a ValueError) naming the problem."""
     with pytest.raises(ArgumentError, match="sector"):
