@@ -549,6 +549,19 @@ def test_cli_max_h_rate_falsify_json():
     assert code == 1 and d["counterexample"]["format"] == "lmicons-sector-counterexample/1"
 
 
+def test_cli_check_reads_a_sector_counterexample(tmp_path):
+    f = tmp_path / "cex.json"
+    code, _, err = run("falsify", "path-3", "--h", "0.34", "--sector", "1,2", "--save", str(f))
+    assert code == 1 and "counterexample written" in err
+    code, out, _ = run("check", str(f))
+    assert code == 0 and out.startswith("PROVED") and "does NOT reach consensus" in out
+    d = json.loads(f.read_text())
+    d["gain"] = "3"
+    f.write_text(json.dumps(d), encoding="utf-8")
+    code, out, _ = run("check", str(f))
+    assert code == 1 and "outside the sector" in out
+
+
 def test_cli_simulate_with_a_coupling(tmp_path):
     """simulate --sector 0.5,1 --coupling tanh --plot: the figure and the bound respected."""
     png = tmp_path / "run.png"
