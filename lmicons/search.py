@@ -1027,7 +1027,7 @@ def max_decay_rate(
     progress : callable, optional
     sector : Sector, pair or "G1,G2", optional
         The best rates of ``V`` certified for every odd coupling in the sector
-        (:func:`lmicons.sector_search.max_decay_rate_sector`).
+        (:func:`lmicons.sector_rates.max_decay_rate_sector`).
 
     Returns
     -------
@@ -1054,7 +1054,7 @@ def max_decay_rate(
     (``P = (V V^*)^{-1}``) the closed forms of docs/DESIGN.md section 5 are reached with no SDP.
     """
     if sector is not None:
-        from .sector_search import max_decay_rate_sector  # noqa: PLC0415 - no cycle
+        from .sector_rates import max_decay_rate_sector  # noqa: PLC0415 - no cycle
 
         return max_decay_rate_sector(gs, h, sector, rtol=rtol, max_solves=max_solves,
                                      progress=progress)

@@ -57,7 +57,6 @@ from .graphs import GraphSet
 from .jsonio import now
 from .results import (
     CertifyResult,
-    DecayRateResult,
     Disproof,
     FalsifyResult,
     MaxHResult,
@@ -66,13 +65,12 @@ from .results import (
 )
 from .sector import Sector, as_sector, closed_form_limit, edge_forms, linear_text
 from .sector_certificate import SectorCertificate, SectorCounterexample, scale_cycle
-from .sector_lmi import SectorProblem, own_h, own_rates
+from .sector_lmi import SectorProblem, own_h
 from .subspace import identity_rational, orth_to_rational
 from .verify import CheckResult
 
-__all__ = ["certify_sector", "max_certified_h_sector", "max_decay_rate_sector",
-           "find_counterexample_sector", "closed_form_certificate", "wrap_certificate",
-           "wrap_counterexample"]
+__all__ = ["certify_sector", "max_certified_h_sector", "find_counterexample_sector",
+           "closed_form_certificate", "wrap_certificate", "wrap_counterexample"]
 
 Progress = Callable[[SearchStep], None]
 
@@ -619,172 +617,6 @@ def _with_falsification(gs: GraphSet, sec: Sector, r: MaxHResult, t0: float,
     return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=scex,
                    falsify_searches=len(runs), falsify_products=products,
                    falsify_seconds=secs, seconds=time.perf_counter() - t0)
-
-
-# ---------------------------------------------------------------------------- rates
-_MAX_EXPONENT = 50.0
-
-
-def _exponent(kappa: float) -> float:
-    if not kappa < 1:
-        return -math.inf
-    return _MAX_EXPONENT if kappa <= math.exp(-2 * _MAX_EXPONENT) else -0.5 * math.log(kappa)
-
-
-def _kappa_up(kappa: float, slack: float) -> Fraction:
-    k = max(kappa, math.exp(-2 * _MAX_EXPONENT)) ** (1 - slack)
-    return min(Fraction(1), round_up(k, digits=15))
-
-
-def max_decay_rate_sector(
-    gs: GraphSet,
-    h: object,
-    sector: object,
-    *,
-    rtol: float = 1e-6,
-    max_solves: int = 40,
-    progress: Progress | None = None,
-) -> DecayRateResult:
-    """:func:`lmicons.max_decay_rate` for every coupling in a sector.
-
-    Three bisections on the S-procedure LMI (CT rate with consensus, DT factor, combined rate
-    of one ``(P, multipliers)``), each candidate proved exactly. The mode-wise limits are the
-    linear protocol's at the gains that bound them: ``rho_c <= gamma1 min Re(lambda)`` (slowest
-    CT gain) and ``kappa >= max_{gamma in {gamma1, gamma2}} max |1 - gamma h lambda|^2``.
-
-    Returns
-    -------
-    DecayRateResult
-        With ``sector`` set and :class:`~lmicons.sector_certificate.SectorCertificate`
-        certificates.
-
-    Examples
-    --------
-    >>> r = max_decay_rate_sector(GraphSet.example("path-3"), "0.3", "0.5,1", rtol=1e-3)
-    >>> r.verdict.name, r.certificate.check().valid, 0 < r.alpha <= r.alpha_limit
-    ('CERTIFIED', True, True)
-    """
-    t0 = time.perf_counter()
-    sec = as_sector(sector)
-    hq = to_level(h, "h")
-    rtol = _check_rtol(rtol)
-    if isinstance(max_solves, bool) or not isinstance(max_solves, int) or max_solves < 1:
-        raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
-    g1, g2 = sec.gamma1, sec.gamma2
-    hf = float(hq)
-    if sec.is_linear:
-        from .search import max_decay_rate  # noqa: PLC0415 - search dispatches here
-
-        g = g1
-        r = max_decay_rate(gs, g * hq, rtol=rtol, max_solves=max_solves, progress=progress)
-
-        def w(c: Any) -> SectorCertificate | None:
-            return wrap_certificate(c, sec, hq)
-
-        a_lim = None if r.alpha_limit is None else min(
-            float(g) * r.rho_c_limit, _exponent(r.kappa_limit))
-        ac = w(r.certificate)
-        return replace(r, h=hf, rho_c=r.rho_c * float(g) if r.rho_c_certificate is None else
-                       float_below(r.rho_c_certificate.rho_c * g), rho_c_limit=r.rho_c_limit
-                       * float(g), alpha=ac.alpha if ac is not None else 0.0, alpha_limit=a_lim,
-                       certificate=ac, rho_c_certificate=w(r.rho_c_certificate),
-                       kappa_certificate=w(r.kappa_certificate), sector=sec, paper_rates=None,
-                       reason=r.reason + ("" if g == 1 else f" [the linear protocol with gain "
-                                          f"{fraction_str(g)}, decided at gamma h]"))
-    b1, b2 = analytic_bounds(gs, g1 * hq), analytic_bounds(gs, g2 * hq)
-    rho_lim = float(g1) * b1.rho_c_limit
-    kap_lim = max(b1.kappa_limit, b2.kappa_limit)
-    th_lim = _exponent(kap_lim)
-    a_lim = min(rho_lim, th_lim) if th_lim > -math.inf else None
-    dis = _sector_disproof(gs, sec, hq)
-    if dis is not None:
-        return DecayRateResult(Verdict.DISPROVED, hf, 0.0, 1.0, 0.0, rho_lim, kap_lim, a_lim,
-                               None, None, None, 0, (), f"no consensus at h = {hq} for the "
-                               f"sector {sec}: {dis}", time.perf_counter() - t0,
-                               graph_set=gs.name, disproof=dis, sector=sec)
-    forms = edge_forms(gs)
-    problems: dict[bool, SectorProblem] = {}
-
-    def problem(ct: bool) -> SectorProblem:
-        if ct not in problems:
-            problems[ct] = SectorProblem(forms, ct=ct, dt=True)
-        return problems[ct]
-
-    steps: list[SearchStep] = []
-    orth = [ef.orthonormal() for ef in forms]
-
-    def rates(c: _Cand) -> tuple[float, float]:
-        return own_rates(c.P, c.lams, c.mus, orth, sec, hf)
-
-    def consensus(c: _Cand) -> bool:
-        return own_h(c.P, c.mus, orth, sec) > hf
-
-    def own_rho(c: _Cand) -> float:
-        return rates(c)[0] if consensus(c) else -math.inf
-
-    def own_kap(c: _Cand) -> float:
-        return _exponent(rates(c)[1])
-
-    def own_alpha(c: _Cand) -> float:
-        rho, kap = rates(c)
-        return min(rho, _exponent(kap))
-
-    def run(name: str, ct: bool, levels: Callable[[float], dict[str, float]],
-            own: Callable[[_Cand], float], limit: float,
-            exact: Callable[[_Cand, float, float], tuple[Fraction, Fraction]]
-            ) -> tuple[_Bisection, SectorCertificate | None]:
-        prob = problem(ct)
-        bis = _Bisection(name, lambda th: prob.solve(sec, h=hf, **levels(th)), own, 0.0, limit,
-                         rtol, max_solves, steps, progress)
-        if limit > 0 and math.isfinite(limit):
-            bis.run(first=limit * (1 - 0.5 * rtol))
-
-        def build(cand: _Cand, theta: float, slack: float) -> SectorCertificate | None:
-            rq, kq = exact(cand, theta, slack)
-            return _rational_certificate(gs, sec, cand, hq, rq, kq)
-
-        cert, _ = _certify_pool(bis, build, rtol)
-        return bis, cert
-
-    kb, kc = run("kappa", False, lambda th: {"kappa": math.exp(-2 * th)}, own_kap, th_lim,
-                 lambda c, th, s: (Fraction(0), _kappa_up(math.exp(-2 * th), s)))
-    rb, rc = run("rho_c", True, lambda th: {"rho": th}, own_rho, rho_lim,
-                 lambda c, th, s: (max(Fraction(0), round_down(th * (1 - s))), Fraction(1)))
-
-    def exact_alpha(c: _Cand, th: float, s: float) -> tuple[Fraction, Fraction]:
-        rho, kap = rates(c)
-        return max(Fraction(0), round_down(min(rho, th) * (1 - s))), _kappa_up(
-            max(kap, math.exp(-2 * th)), s)
-
-    ab, ac = run("alpha", True, lambda th: {"rho": th, "kappa": math.exp(-2 * th)}, own_alpha,
-                 a_lim if a_lim is not None else rho_lim, exact_alpha)
-    if ac is not None and (rc is None or ac.rho_c > rc.rho_c):
-        rc = ac
-    if ac is not None and (kc is None or ac.kappa < kc.kappa):
-        kc = ac
-    total = sum(p.solves for p in problems.values())
-    seconds = time.perf_counter() - t0
-    rho = float_below(rc.rho_c) if rc else 0.0
-    kap = float_above(kc.kappa) if kc else 1.0
-    alpha = ac.alpha if ac else 0.0
-    if ac is None:
-        return DecayRateResult(Verdict.INCONCLUSIVE, hf, rho, kap, 0.0, rho_lim, kap_lim, a_lim,
-                               None, rc, kc, total, tuple(steps), "no S-procedure certificate "
-                               "of a combined rate at this h", seconds, graph_set=gs.name,
-                               sector=sec)
-    reason = (f"every rate proved exactly for every f in the sector {sec}; the mode-wise "
-              f"limits are those of the linear couplings gamma1 z (CT) and gamma1 z, gamma2 z "
-              f"(DT), which are in the class")
-    short = [name for name, got, lim in (("rho_c", rho, rho_lim), ("alpha", alpha, a_lim or 0.0))
-             if lim > 0 and got < lim * (1 - rtol)]
-    if kc is not None and _exponent(kap) < th_lim * (1 - rtol):
-        short.append("kappa")
-    if short:
-        reason += (f"; {', '.join(short)} stayed more than rtol = {rtol:g} from the limit (the "
-                   "S-procedure with a common quadratic V is only sufficient)")
-    return DecayRateResult(Verdict.CERTIFIED, hf, rho, kap, alpha, rho_lim, kap_lim, a_lim, ac,
-                           rc, kc, total, tuple(steps), reason, seconds, graph_set=gs.name,
-                           sector=sec)
 
 
 # ---------------------------------------------------------------------------- falsify
