@@ -100,8 +100,10 @@ def wrap_counterexample(cex: Counterexample | None, sector: Sector, gain: Fracti
 
 
 def _gain_disproof(dis: Disproof, gain: Fraction) -> Disproof:
+    g = fraction_str(gain)
     what = ("the linear protocol itself" if gain == 1 else
-            f"the linear protocol at h' = {fraction_str(gain)} h")
+            f"the linear protocol with {g} L, i.e. the linear system at h' = {g} h with CT "
+            f"rates divided by {g}")
     return replace(dis, detail=f"with the linear coupling f(z) = {linear_text(gain)} (in the "
                    f"sector; {what}): {dis.detail}")
 
