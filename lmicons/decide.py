@@ -194,6 +194,14 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
     return None, why, margins, label if pool else best_cand.label, eng.solves, bestP
 
 
+def _sector_degree(degree: int | str) -> None:
+    """The sector protocol has a quadratic S-procedure certificate only."""
+    dmax, auto = degree_plan(degree)
+    if not auto and dmax > 1:
+        raise ArgumentError(f"sector= certifies with a quadratic V (the S-procedure) only: "
+                            f"degree must be 2 or 'auto', got {degree!r}")
+
+
 def certify(
     gs: GraphSet,
     h: float | str | Fraction,
@@ -204,6 +212,7 @@ def certify(
     falsify: bool = True,
     falsify_max_length: int | None = None,
     degree: int | str = "auto",
+    sector: object = None,
 ) -> CertifyResult:
     """Certify, disprove, or fail to decide consensus under arbitrary switching at ``h``.
 
@@ -234,6 +243,11 @@ def certify(
         first, then (if neither a certificate nor a counterexample settles the claim) degrees
         4, 6, 8 while the lifted size stays within
         :data:`lmicons.polysearch.DEFAULT_MAX_LIFTED` (35).
+    sector : Sector, pair or "G1,G2", optional
+        Certify the paper's nonlinear protocol ``u_i = sum_j a_ij f(x_j - x_i)`` (DT:
+        ``h`` times it) for *every* odd coupling ``f`` in the sector ``[gamma1, gamma2]``
+        (:func:`lmicons.sector_search.certify_sector`): the certificate is then a
+        :class:`~lmicons.sector_certificate.SectorCertificate`.
 
     Returns
     -------
@@ -267,6 +281,12 @@ def certify(
     >>> r.verdict.name, r.certificate.degree
     ('CERTIFIED', 4)
     """
+    if sector is not None:
+        from .sector_search import certify_sector  # noqa: PLC0415 - optional path, no cycle
+
+        _sector_degree(degree)
+        return certify_sector(gs, h, sector, rho_c=rho_c, kappa=kappa, use_sdp=use_sdp,
+                              falsify=falsify, falsify_max_length=falsify_max_length)
     t0 = time.perf_counter()
     hq = to_level(h, "h")
     rq = to_level(rho_c, "rho_c", positive=False)

@@ -869,6 +869,7 @@ def max_certified_h(
     falsify_options: Mapping[str, Any] | None = None,
     degree: int | str = "auto",
     degree_options: Mapping[str, Any] | None = None,
+    sector: object = None,
 ) -> MaxHResult:
     """The largest sampling period with an exact certificate, bracketed.
 
@@ -905,6 +906,11 @@ def max_certified_h(
         ``target``, ``max_lifted_size``, ``time_budget`` (seconds of the ``"auto"`` ladder,
         default 60), ``rtol`` (per degree, default 1e-4), ``max_solves`` (per degree, default
         12), ``form`` (``"sos"``, default, or ``"plain"``).
+    sector : Sector, pair or "G1,G2", optional
+        Bracket the limit for every odd coupling ``f`` in the sector (the paper's nonlinear
+        protocol, :func:`lmicons.sector_search.max_certified_h_sector`): ``h_lo`` by an
+        S-procedure certificate (undirected sets: the exact limit, no SDP), ``h_fals`` and
+        ``h_nec`` for ``f = gamma2 z``, Corollary 1's bound as ``paper_bound``.
 
     Returns
     -------
@@ -932,6 +938,14 @@ def max_certified_h(
     (O(m n^3) plus the exact check). Directed switching sets need SDPs; each costs about
     2 s at n = 30, m = 3 (Clarabel, 2 cores). See the module docstring for the method.
     """
+    if sector is not None:
+        from .decide import _sector_degree  # noqa: PLC0415 - no cycle
+        from .sector_search import max_certified_h_sector  # noqa: PLC0415 - no cycle
+
+        _sector_degree(degree)
+        return max_certified_h_sector(gs, sector, rtol=rtol, max_solves=max_solves,
+                                      progress=progress, falsify=falsify,
+                                      falsify_options=falsify_options)
     t0 = time.perf_counter()
     rtol = _check_rtol(rtol)
     _check_budget(max_solves)
@@ -1106,6 +1120,7 @@ def max_decay_rate(
     progress: Progress | None = None,
     degree: int | str = 2,
     degree_options: Mapping[str, Any] | None = None,
+    sector: object = None,
 ) -> DecayRateResult:
     """The best certified decay rates at a sampling period ``h``.
 
@@ -1131,6 +1146,9 @@ def max_decay_rate(
         quadratic units (``|y| ~ exp(-rho_c t_c) kappa^(t_d / 2)``).
     degree_options : mapping, optional
         As in :func:`max_certified_h`.
+    sector : Sector, pair or "G1,G2", optional
+        The best rates of ``V`` certified for every odd coupling in the sector
+        (:func:`lmicons.sector_rates.max_decay_rate_sector`).
 
     Returns
     -------
@@ -1156,6 +1174,13 @@ def max_decay_rate(
     For undirected sets (``P = I``) and single diagonalizable digraphs
     (``P = (V V^*)^{-1}``) the closed forms of docs/DESIGN.md section 5 are reached with no SDP.
     """
+    if sector is not None:
+        from .decide import _sector_degree  # noqa: PLC0415 - no cycle
+        from .sector_rates import max_decay_rate_sector  # noqa: PLC0415 - no cycle
+
+        _sector_degree(degree)
+        return max_decay_rate_sector(gs, h, sector, rtol=rtol, max_solves=max_solves,
+                                     progress=progress)
     t0 = time.perf_counter()
     hq = to_level(h, "h")
     rtol = _check_rtol(rtol)

@@ -13,4 +13,5 @@ lmicons rate    path-3          --h 0.6    --quiet --save proofs/path-3-rate-h0.
 lmicons max-h   directed-switching-pair --quiet --degree 2 --save proofs/directed-switching-pair-max-h.json
 lmicons max-h   directed-switching-pair --quiet --save proofs/directed-switching-pair-max-h-sos.json \
                 --save-counterexample proofs/directed-switching-pair-counterexample.json
+lmicons max-h   paper-example-2 --sector 0.5,1 --quiet --save proofs/paper-example-2-sector-max-h.json
 for f in proofs/*.json; do lmicons check "$f" > /dev/null && echo "valid: $f"; done

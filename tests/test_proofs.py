@@ -124,3 +124,16 @@ def test_directed_switching_pair_polynomial_certificate_closes_the_bracket():
     assert (cex.h - cert.h) / cex.h <= Fraction(5, 1000)
     assert lmicons.certify(cert.graph_set, cert.h, degree=2).verdict is not \
         lmicons.Verdict.CERTIFIED
+
+
+def test_example_2_sector_claims():
+    """Corollary 1's protocol on Example 2 with (1/2, 1): the sector certificate is within
+    1e-6 of min_s 2/(gamma2 lambda_n(L_s)) (numpy) and twice Corollary 1's bound."""
+    cert = _cert("paper-example-2-sector-max-h.json")
+    assert isinstance(cert, lmicons.SectorCertificate)
+    assert cert.sector == lmicons.Sector("1/2", 1)
+    g1, g2 = float(cert.sector.gamma1), float(cert.sector.gamma2)
+    limit = min(2 / (g2 * max(e.real for e in ev)) for ev in _eigs(cert.graph_set))
+    assert limit * (1 - 1e-6) <= float(cert.h) < limit
+    cor1 = g1 / g2 ** 2 * min(2 / max(e.real for e in ev) for ev in _eigs(cert.graph_set))
+    assert round(cor1, 4) == 0.2077 and float(cert.h) > 2 * cor1 * (1 - 1e-6)
