@@ -34,7 +34,7 @@ from .graphs import GraphSet
 from .jsonio import now
 from .lift import lifted_size
 from .lmi import CQLFProblem, block_margins
-from .polysearch import DEFAULT_MAX_LIFTED, certify_at_degree, degree_plan
+from .polysearch import DEFAULT_MAX_LIFTED, certify_at_degree, degree_plan, sector_degree
 from .quadratic import Certificate
 from .results import CertifyResult, Verdict
 from .search import (
@@ -194,14 +194,6 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
     return None, why, margins, label if pool else best_cand.label, eng.solves, bestP
 
 
-def _sector_degree(degree: int | str) -> None:
-    """The sector protocol has a quadratic S-procedure certificate only."""
-    dmax, auto = degree_plan(degree)
-    if not auto and dmax > 1:
-        raise ArgumentError(f"sector= certifies with a quadratic V (the S-procedure) only: "
-                            f"degree must be 2 or 'auto', got {degree!r}")
-
-
 def certify(
     gs: GraphSet,
     h: float | str | Fraction,
@@ -284,7 +276,7 @@ def certify(
     if sector is not None:
         from .sector_search import certify_sector  # noqa: PLC0415 - optional path, no cycle
 
-        _sector_degree(degree)
+        sector_degree(degree)
         return certify_sector(gs, h, sector, rho_c=rho_c, kappa=kappa, use_sdp=use_sdp,
                               falsify=falsify, falsify_max_length=falsify_max_length)
     t0 = time.perf_counter()

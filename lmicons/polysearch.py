@@ -515,6 +515,27 @@ def degree_plan(degree: int | str) -> tuple[int, bool]:
     return degree // 2, False
 
 
+def sector_degree(degree: int | str) -> None:
+    """Validate ``degree`` for ``sector=``: the S-procedure certificate is quadratic.
+
+    Raises
+    ------
+    ArgumentError
+        ``degree`` is an even integer above 2 (``"auto"`` and 2 are accepted).
+
+    Examples
+    --------
+    >>> sector_degree("auto"), sector_degree(2)
+    (None, None)
+    """
+    from .errors import ArgumentError  # noqa: PLC0415
+
+    dmax, auto = degree_plan(degree)
+    if not auto and dmax > 1:
+        raise ArgumentError(f"sector= certifies with a quadratic V (the S-procedure) only: "
+                            f"degree must be 2 or 'auto', got {degree!r}")
+
+
 def climb_max_h(gs: GraphSet, r, *, degree: int | str = "auto", upper: float, nec_up: float,
                 target: float = DEFAULT_TARGET, max_lifted_size: int = DEFAULT_MAX_LIFTED,
                 rtol: float = 1e-4, max_solves: int = 12, form: str = "sos",

@@ -57,7 +57,7 @@ from .graphs import GraphSet
 from .jsonio import now
 from .lmi import CQLFProblem, SolveOutcome, lyapunov_terms
 from .polylmi import FORMS
-from .polysearch import climb_max_h, climb_rates, degree_plan
+from .polysearch import climb_max_h, climb_rates, degree_plan, sector_degree
 from .quadratic import Certificate
 from .results import DecayRateResult, MaxHResult, SearchStep, Verdict
 from .subspace import (
@@ -939,10 +939,9 @@ def max_certified_h(
     2 s at n = 30, m = 3 (Clarabel, 2 cores). See the module docstring for the method.
     """
     if sector is not None:
-        from .decide import _sector_degree  # noqa: PLC0415 - no cycle
         from .sector_search import max_certified_h_sector  # noqa: PLC0415 - no cycle
 
-        _sector_degree(degree)
+        sector_degree(degree)
         return max_certified_h_sector(gs, sector, rtol=rtol, max_solves=max_solves,
                                       progress=progress, falsify=falsify,
                                       falsify_options=falsify_options)
@@ -1175,10 +1174,9 @@ def max_decay_rate(
     (``P = (V V^*)^{-1}``) the closed forms of docs/DESIGN.md section 5 are reached with no SDP.
     """
     if sector is not None:
-        from .decide import _sector_degree  # noqa: PLC0415 - no cycle
         from .sector_rates import max_decay_rate_sector  # noqa: PLC0415 - no cycle
 
-        _sector_degree(degree)
+        sector_degree(degree)
         return max_decay_rate_sector(gs, h, sector, rtol=rtol, max_solves=max_solves,
                                      progress=progress)
     t0 = time.perf_counter()

@@ -268,8 +268,9 @@ def certify_sector(
         from .decide import certify  # noqa: PLC0415 - decide dispatches here
 
         g = sec.gamma1
+        # degree 2: a sector certificate wraps a quadratic P
         r = certify(gs, g * hq, rho_c=rq / g, kappa=kq, use_sdp=use_sdp, falsify=falsify,
-                    falsify_max_length=falsify_max_length)
+                    falsify_max_length=falsify_max_length, degree=2)
         note = ("" if g == 1 else f" [the linear protocol with gain {fraction_str(g)}: decided "
                 f"as the linear system at gamma h = {fraction_str(g * hq)}]")
         return replace(r, h=float(hq), rho_c=float(rq), h_exact=hq, rho_c_exact=rq,
@@ -460,7 +461,7 @@ def max_certified_h_sector(
         from .search import max_certified_h  # noqa: PLC0415 - search dispatches here
 
         r = max_certified_h(gs, rtol=rtol, max_solves=max_solves, progress=progress,
-                            falsify=falsify, falsify_options=falsify_options)
+                            falsify=falsify, falsify_options=falsify_options, degree=2)
         g = g1
         if g == 1:
             return replace(r, sector=sec, certificate=wrap_certificate(r.certificate, sec,

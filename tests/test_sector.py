@@ -237,7 +237,7 @@ def test_undirected_sets_reach_the_closed_form(spec, sector):
 def test_unit_linear_sector_is_todays_certify(name, h):
     """gamma1 = gamma2 = 1 gives today's verdict, P and method exactly."""
     gs = lmicons.GraphSet.example(name)
-    a, b = lmicons.certify(gs, h), lmicons.certify(gs, h, sector=Sector(1, 1))
+    a, b = lmicons.certify(gs, h, degree=2), lmicons.certify(gs, h, sector=Sector(1, 1))
     assert a.verdict is b.verdict and a.method == b.method and a.margins == b.margins
     if a.certificate is not None:
         assert a.certificate.P == b.certificate.P and b.certificate.h == a.certificate.h
@@ -250,7 +250,7 @@ def test_unit_linear_sector_is_todays_certify(name, h):
 def test_linear_sector_scales_h_and_rates_exactly():
     """Gain 2: the linear system at 2h. max-h is today's divided by 2 exactly, rates times 2."""
     gs = lmicons.GraphSet.example("directed-switching-pair")
-    a = lmicons.max_certified_h(gs, falsify=False)
+    a = lmicons.max_certified_h(gs, falsify=False, degree=2)
     b = lmicons.max_certified_h(gs, sector=Sector(2, 2), falsify=False)
     c = lmicons.max_certified_h(gs, sector=Sector(1, 1), falsify=False)
     assert b.certificate.h == a.certificate.h / 2 and b.certificate.P == a.certificate.P
