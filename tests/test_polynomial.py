@@ -459,3 +459,28 @@ def test_find_counterexample_deepens_to_long_cycles():
     assert r.searched_length == len(r.cycle) - 1     # it stopped at the first diverging level
     assert lmicons.find_counterexample(gs, "0.807", max_length=8).verdict is not \
         Verdict.DISPROVED
+
+
+def test_the_square_of_a_cqlf_is_an_exact_quartic_certificate(switching_pair_max_h):
+    """The ladder's warm start: V^2 of the CQLF certificate (power_gram) is a degree-4
+    certificate where V is one (here 1% below its limit, so that the 52-bit rounding keeps a
+    margin), with the plain-lift Gram matrices (null parts zero), proved by the exact rounding
+    path and by the independent check."""
+    from lmicons.polylmi import PolySolveOutcome
+    from lmicons.polysearch import DegreeSetup
+    from lmicons.subspace import rational_to_orth
+
+    cert = switching_pair_max_h.certificate
+    gs = cert.graph_set
+    P = rational_to_orth(np.array([[float(v) for v in r] for r in cert.P]))
+    S = monomial_scales(gs.n - 1, 2)
+    P4 = power_gram(P, gs.n - 1, 1, 2) / np.outer(S, S)        # scaled monomials
+    P4 *= len(S) / np.trace(P4)
+    setup = DegreeSetup(gs, 2)
+    keys = [f"{m} {g}" for g in gs.graph_names for m in ("DT", "CT")]
+    h = cert.h * Fraction(99, 100)
+    out = PolySolveOutcome("optimal", 0.0, P4, {k: np.zeros_like(P4) for k in keys},
+                           float(h), 0.0, 1.0, 0.0)
+    c, res = setup.exact(out, h)
+    assert res.valid, res.reason
+    assert c.degree == 4 and independent_check_polynomial(c)
