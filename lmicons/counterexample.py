@@ -9,14 +9,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from fractions import Fraction
-from pathlib import Path
 from typing import Any
 
 from .cycles import CycleCheck, check_cycle, cycle_str, parse_cycle, step_to_list
 from .errors import ArgumentError, CertificateError, GraphSetError
 from .exact import fraction_str
 from .graphs import GraphSet
-from .jsonio import VERSION, dumps, exact_rational, now
+from .jsonio import VERSION, JSONFile, exact_rational, now
 
 __all__ = ["COUNTEREXAMPLE_FORMAT", "Counterexample"]
 
@@ -24,7 +23,7 @@ COUNTEREXAMPLE_FORMAT = "lmicons-counterexample/1"
 
 
 @dataclass(frozen=True)
-class Counterexample:
+class Counterexample(JSONFile):
     """A switching cycle that provably does not converge: consensus under arbitrary
     switching is false at ``h``.
 
@@ -79,13 +78,6 @@ class Counterexample:
             "graph_set": self.graph_set.to_dict(),
             "provenance": {"lmicons": VERSION, "created": now()},
         }
-
-    def save(self, path: str | Path) -> Path:
-        """Write the counterexample as JSON; :func:`check` re-proves the file. Returns the
-        path."""
-        path = Path(path)
-        path.write_text(dumps(self.to_dict()), encoding="utf-8")
-        return path
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "counterexample") -> Counterexample:

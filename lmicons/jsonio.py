@@ -22,7 +22,8 @@ from typing import Any
 
 from .errors import CertificateError
 
-__all__ = ["VERSION", "dumps", "exact_rational", "json_float", "now", "read_json"]
+__all__ = ["VERSION", "JSONFile", "dumps", "exact_rational", "json_float", "now", "read_json",
+           "rational_matrix", "matrix_strings"]
 
 VERSION = "0.1.0"
 
@@ -160,3 +161,65 @@ def now() -> str:
     """The current UTC time, ISO 8601, to the second (provenance)."""
     return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
 
+
+
+def matrix_strings(X) -> list[list[str]]:
+    """A rational matrix as exact strings, row by row (the file layout).
+
+    Examples
+    --------
+    >>> matrix_strings([[Fraction(1, 3), Fraction(2)]])
+    [['1/3', '2']]
+    """
+    from .exact import fraction_str  # noqa: PLC0415 - exact imports errors only; no cycle
+
+    return [[fraction_str(v) for v in row] for row in X]
+
+
+def rational_matrix(X: Any, rows: int, cols: int, what: str, source: str
+                    ) -> tuple[tuple[Fraction, ...], ...]:
+    """Read a ``rows x cols`` matrix of exact rational strings from a file entry.
+
+    Raises
+    ------
+    CertificateError
+        Not a list of lists of that shape, or an entry that is not an exact rational (the
+        message names the file and the entry).
+
+    Examples
+    --------
+    >>> rational_matrix([["1/2", "0"], ["0", "1"]], 2, 2, "P", "c.json")[0]
+    (Fraction(1, 2), Fraction(0, 1))
+    >>> rational_matrix([["1"]], 2, 2, "P", "c.json")
+    Traceback (most recent call last):
+    ...
+    lmicons.errors.CertificateError: c.json: P must be a 2 x 2 list of lists
+    """
+    if not isinstance(X, list) or len(X) != rows or any(
+            not isinstance(r, list) or len(r) != cols for r in X):
+        raise CertificateError(f"{source}: {what} must be a {rows} x {cols} list of lists")
+    return tuple(tuple(exact_rational(v, f"{what}[{i + 1}][{j + 1}]", source)
+                       for j, v in enumerate(row)) for i, row in enumerate(X))
+
+
+class JSONFile:
+    """Mixin of every proof-file kind: ``save(path)`` writes ``self.to_dict()`` in lmicons'
+    JSON layout (:func:`dumps`); :func:`lmicons.check` re-proves the file.
+
+    Examples
+    --------
+    >>> import lmicons, tempfile, os
+    >>> cert = lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6").certificate
+    >>> p = cert.save(os.path.join(tempfile.mkdtemp(), "c.json"))
+    >>> lmicons.check(lmicons.load_certificate(p)).valid
+    True
+    """
+
+    def to_dict(self) -> dict[str, Any]:  # pragma: no cover - every kind defines it
+        raise NotImplementedError
+
+    def save(self, path: str | Path) -> Path:
+        """Write the file as JSON. Returns the path."""
+        path = Path(path)
+        path.write_text(dumps(self.to_dict()), encoding="utf-8")
+        return path

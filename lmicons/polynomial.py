@@ -32,7 +32,6 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from pathlib import Path
 from typing import Any
 
 import flint
@@ -41,7 +40,7 @@ import numpy as np
 from .errors import CertificateError, GraphSetError
 from .exact import fmpq_matrix, fraction_str, is_positive_definite
 from .graphs import GraphSet
-from .jsonio import VERSION, dumps, exact_rational
+from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings, rational_matrix
 from .lift import lift, monomial_scales, monomials
 from .quadratic import alpha_lower_bound
 from .subspace import helmert_basis, rational_reduced
@@ -234,7 +233,7 @@ def verify_polynomial(
 
 
 @dataclass(frozen=True)
-class PolynomialCertificate:
+class PolynomialCertificate(JSONFile):
     """An exactly checkable polynomial common Lyapunov function of degree ``2 d``.
 
     Attributes
@@ -342,8 +341,7 @@ class PolynomialCertificate:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary; every number needed for the check is an exact string."""
-        def mat(X: Matrix) -> list[list[str]]:
-            return [[fraction_str(v) for v in row] for row in X]
+        mat = matrix_strings
         return {
             "format": POLYNOMIAL_FORMAT,
             "claim": self.claim,
@@ -365,12 +363,6 @@ class PolynomialCertificate:
             "graph_set": self.graph_set.to_dict(),
             "provenance": {"method": self.method, "lmicons": VERSION, "created": self.created},
         }
-
-    def save(self, path: str | Path) -> Path:
-        """Write the certificate as JSON; :func:`lmicons.check` re-proves the file."""
-        path = Path(path)
-        path.write_text(dumps(self.to_dict()), encoding="utf-8")
-        return path
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "certificate"
@@ -408,11 +400,7 @@ class PolynomialCertificate:
         M = len(want)
 
         def mat(X: Any, what: str) -> Matrix:
-            if not isinstance(X, list) or len(X) != M or any(
-                    not isinstance(r, list) or len(r) != M for r in X):
-                raise CertificateError(f"{source}: {what} must be a {M} x {M} list of lists")
-            return tuple(tuple(exact_rational(v, f"{what}[{i + 1}][{j + 1}]", source)
-                               for j, v in enumerate(row)) for i, row in enumerate(X))
+            return rational_matrix(X, M, M, what, source)
 
         conds = []
         raw = data["conditions"]

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from fractions import Fraction
-from pathlib import Path
 from typing import Any
 
 import flint
@@ -19,7 +18,7 @@ import numpy as np
 from .errors import CertificateError, GraphSetError
 from .exact import arb_lower, float_below, fraction_str
 from .graphs import GraphSet
-from .jsonio import VERSION, dumps, exact_rational
+from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings, rational_matrix
 from .subspace import rational_to_orth
 from .verify import CheckResult, verify_lmis
 
@@ -47,7 +46,7 @@ def alpha_lower_bound(rho_c: Fraction, kappa: Fraction) -> float:
 
 
 @dataclass(frozen=True)
-class Certificate:
+class Certificate(JSONFile):
     """An exactly checkable CQLF certificate.
 
     Attributes
@@ -143,25 +142,10 @@ class Certificate:
             "basis": "y_i = x_i - x_n for i = 1..n-1 (agents in graph_set.nodes order); "
                      "V(y) = y^T P y; Lrat_s = E L_s R with (Lrat_s)_ij = (L_s)_ij - (L_s)_nj",
             "lmis": self.lmis(),
-            "P": [[fraction_str(v) for v in row] for row in self.P],
+            "P": matrix_strings(self.P),
             "graph_set": self.graph_set.to_dict(),
             "provenance": {"method": self.method, "lmicons": VERSION, "created": self.created},
         }
-
-    def save(self, path: str | Path) -> Path:
-        """Write the certificate as JSON. Returns the path.
-
-        Examples
-        --------
-        >>> import lmicons, tempfile, os
-        >>> cert = lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6").certificate
-        >>> p = cert.save(os.path.join(tempfile.mkdtemp(), "c.json"))
-        >>> lmicons.check(lmicons.load_certificate(p)).valid
-        True
-        """
-        path = Path(path)
-        path.write_text(dumps(self.to_dict()), encoding="utf-8")
-        return path
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "certificate") -> Certificate:
@@ -182,14 +166,8 @@ class Certificate:
             gs = GraphSet.from_dict(data["graph_set"], source=f"{source}: graph_set")
         except GraphSetError as exc:
             raise CertificateError(str(exc)) from None
-        P = data["P"]
         k = gs.n - 1
-        if not isinstance(P, list) or len(P) != k or any(
-                not isinstance(r, list) or len(r) != k for r in P):
-            raise CertificateError(f"{source}: P must be a {k} x {k} list of lists for "
-                                   f"{gs.n} agents")
-        Pq = tuple(tuple(rat(v, f"P[{i + 1}][{j + 1}]") for j, v in enumerate(row))
-                   for i, row in enumerate(P))
+        Pq = rational_matrix(data["P"], k, k, "P", source)
         prov = data.get("provenance") or {}
         return cls(gs, rat(data["h"], "h"), rat(data["rho_c"], "rho_c"),
                    rat(data["kappa"], "kappa"), Pq, method=str(prov.get("method", "")),

@@ -38,7 +38,6 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from pathlib import Path
 from typing import Any
 
 import flint
@@ -48,7 +47,7 @@ from .cycles import CycleCheck, check_cycle, cycle_str, parse_cycle, step_to_lis
 from .errors import ArgumentError, CertificateError, GraphSetError
 from .exact import fmpq_matrix, fraction_str, is_positive_definite
 from .graphs import GraphSet
-from .jsonio import VERSION, dumps, exact_rational, now
+from .jsonio import VERSION, JSONFile, exact_rational, now
 from .quadratic import alpha_lower_bound
 from .sector import Sector, edge_forms, linear_text
 from .subspace import rational_to_orth
@@ -257,7 +256,7 @@ def _sector(data: Any, source: str) -> Sector:
 
 
 @dataclass(frozen=True)
-class SectorCertificate:
+class SectorCertificate(JSONFile):
     """An exactly checkable certificate for every coupling in a sector.
 
     Attributes
@@ -380,12 +379,6 @@ class SectorCertificate:
             "provenance": {"method": self.method, "lmicons": VERSION, "created": self.created},
         }
 
-    def save(self, path: str | Path) -> Path:
-        """Write the certificate as JSON; :func:`lmicons.check` re-proves the file."""
-        path = Path(path)
-        path.write_text(dumps(self.to_dict()), encoding="utf-8")
-        return path
-
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "sector certificate"
                   ) -> SectorCertificate:
@@ -467,7 +460,7 @@ def scale_cycle(cycle: Sequence[tuple], factor: Fraction) -> tuple[tuple, ...]:
 
 
 @dataclass(frozen=True)
-class SectorCounterexample:
+class SectorCounterexample(JSONFile):
     """A linear coupling in the sector and a switching cycle along which it does not converge:
     the claim "consensus for every f in the sector at h" is false.
 
@@ -547,12 +540,6 @@ class SectorCounterexample:
             "graph_set": self.graph_set.to_dict(),
             "provenance": {"lmicons": VERSION, "created": now()},
         }
-
-    def save(self, path: str | Path) -> Path:
-        """Write it as JSON; :func:`lmicons.check` re-proves the file."""
-        path = Path(path)
-        path.write_text(dumps(self.to_dict()), encoding="utf-8")
-        return path
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "sector counterexample"
