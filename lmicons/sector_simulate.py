@@ -19,7 +19,6 @@ class a certificate speaks about. The result is a :class:`lmicons.simulate.Simul
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from fractions import Fraction
 from typing import Any
@@ -33,7 +32,16 @@ from .graphs import GraphSet
 from .schedule import Schedule, _positive
 from .sector import Coupling, Sector, as_sector
 from .sector_certificate import SectorCertificate
-from .simulate import MAX_SAMPLES, SimulationResult, _ct_count, _ct_grid, _frozen, _initial_state
+from .simulate import (
+    MAX_SAMPLES,
+    SimulationResult,
+    _ct_count,
+    _ct_grid,
+    _frozen,
+    _initial_state,
+    certificate_fits,
+    decay_curves,
+)
 
 __all__ = ["simulate_coupled", "resolve_coupling", "RTOL", "ATOL"]
 
@@ -117,24 +125,11 @@ def _sector_certificate_data(cert: Any, gs: GraphSet, h: Fraction, sec: Sector
     if not isinstance(cert, SectorCertificate):
         raise ArgumentError(f"a run with a coupling needs a SectorCertificate (from certify / "
                             f"max_decay_rate with sector=), got {type(cert).__name__}")
-    c = cert.graph_set
-    for what, a, b in (("agents", c.nodes, gs.nodes), ("graph names", c.graph_names,
-                                                        gs.graph_names),
-                       ("weights", c.adjacency, gs.adjacency)):
-        if a != b:
-            raise ArgumentError(f"the certificate is for graph set {c.name!r}, which differs "
-                                f"from {gs.name!r} in its {what}")
     if not cert.sector.contains(sec):
         raise ArgumentError(f"the certificate is for the sector {cert.sector}, which does not "
                             f"contain the run's sector {sec}")
-    plain = cert.rho_c == 0 and cert.kappa == 1
-    if not (cert.h == h or (plain and cert.h >= h)):
-        raise ArgumentError(
-            f"the certificate is for h = {fraction_str(cert.h)}, the simulation runs at "
-            f"h = {fraction_str(h)}: a certificate covers a smaller h only with rho_c = 0 and "
-            "kappa = 1")
-    P = np.array([[float(v) for v in row] for row in cert.P], dtype=float)
-    return P, float(cert.rho_c), float(cert.kappa)
+    certificate_fits(cert, gs, h)
+    return cert, float(cert.rho_c), float(cert.kappa)
 
 
 def simulate_coupled(
@@ -287,11 +282,7 @@ def simulate_coupled(
     V = V_bound = None
     rho_c = kappa = None
     if cert is not None:
-        P, rho, kap = cert
-        Y = Zs[:, :-1] - Zs[:, -1:]
-        V = np.einsum("ki,ij,kj->k", Y, P, Y)
-        V_bound = V[0] * np.exp(-2.0 * rho * t_c_arr + t_d_arr * math.log(kap))
-        V, V_bound = _frozen(V), _frozen(V_bound)
+        V, V_bound = decay_curves(certificate, Zs, t_c_arr, t_d_arr)
         rho_c, kappa = certificate.rho_c, certificate.kappa
     seg_states = (np.array(seg_z) + np.array(seg_c)[:, None]).T
     return SimulationResult(

@@ -61,6 +61,7 @@ import scipy.linalg as sla
 from .errors import ArgumentError, DimensionError
 from .exact import fraction_str, to_level
 from .graphs import GraphSet
+from .polynomial import PolynomialCertificate
 from .quadratic import Certificate
 from .schedule import KINDS, Schedule, Segment, _positive
 
@@ -240,10 +241,25 @@ def _initial_state(gs: GraphSet, x0: Any) -> np.ndarray:
     return x.copy()
 
 
-def _certificate_data(cert: Any, gs: GraphSet, h: Fraction) -> tuple[np.ndarray, float, float]:
-    if not isinstance(cert, Certificate):
-        raise ArgumentError(f"certificate must be an lmicons Certificate, got "
-                            f"{type(cert).__name__}")
+def _certificate_data(cert: Any, gs: GraphSet, h: Fraction) -> tuple[Any, float, float]:
+    if not isinstance(cert, (Certificate, PolynomialCertificate)):
+        raise ArgumentError(f"certificate must be an lmicons Certificate or "
+                            f"PolynomialCertificate, got {type(cert).__name__}")
+    certificate_fits(cert, gs, h)
+    return cert, float(cert.rho_c), float(cert.kappa)
+
+
+def certificate_fits(cert: Any, gs: GraphSet, h: Fraction) -> None:
+    """Raise unless ``cert`` is for this graph set and covers the run's ``h``.
+
+    A certificate covers a smaller ``h`` only with ``rho_c = 0`` and ``kappa = 1``.
+
+    Raises
+    ------
+    ArgumentError
+        Other agents, graph names or weights; or another ``h`` that the certificate does not
+        cover.
+    """
     c = cert.graph_set
     for what, a, b in (("agents", c.nodes, gs.nodes), ("graph names", c.graph_names,
                                                         gs.graph_names),
@@ -257,8 +273,46 @@ def _certificate_data(cert: Any, gs: GraphSet, h: Fraction) -> tuple[np.ndarray,
             f"the certificate is for h = {fraction_str(cert.h)}, the simulation runs at "
             f"h = {fraction_str(h)}: a certificate covers a smaller h only with rho_c = 0 and "
             "kappa = 1")
-    P = np.array([[float(v) for v in row] for row in cert.P], dtype=float)
-    return P, float(cert.rho_c), float(cert.kappa)
+
+
+def decay_curves(cert: Any, Zs: np.ndarray, t_c: np.ndarray, t_d: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """``V`` of a certificate along sampled states and the bound it proves.
+
+    ``V(t) <= V(0) exp(-2 d rho_c t_c) kappa^(d t_d)`` for a certificate of degree ``2 d``
+    (``d = 1``: quadratic).
+
+    Parameters
+    ----------
+    cert : Certificate or PolynomialCertificate
+    Zs : numpy.ndarray
+        States, one row per sample (any common offset: ``V`` sees ``x_i - x_n``).
+    t_c, t_d : numpy.ndarray
+        CT time and DT steps at each sample.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        ``V`` and its certified bound, both frozen.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> c = lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6", kappa="0.65").certificate
+    >>> V, B = decay_curves(c, np.array([[1.0, 2.0, 3.0]]), np.zeros(1), np.zeros(1))
+    >>> bool(V[0] == B[0] > 0)
+    True
+    """
+    d = getattr(cert, "d", 1)
+    if isinstance(cert, PolynomialCertificate):
+        V = cert.V(Zs)
+    else:
+        P = np.array([[float(v) for v in row] for row in cert.P], dtype=float)
+        Y = Zs[:, :-1] - Zs[:, -1:]
+        V = np.einsum("ki,ij,kj->k", Y, P, Y)
+    rho, kap = float(cert.rho_c), float(cert.kappa)
+    bound = V[0] * np.exp(d * (-2.0 * rho * t_c + t_d * math.log(kap)))
+    return _frozen(V), _frozen(bound)
 
 
 def _ct_count(tau: float, samples_per_unit: float) -> int:
@@ -452,11 +506,7 @@ def simulate(
     V = V_bound = None
     rho_c = kappa = None
     if cert is not None:
-        P, rho, kap = cert
-        Y = Zs[:, :-1] - Zs[:, -1:]
-        V = np.einsum("ki,ij,kj->k", Y, P, Y)
-        V_bound = V[0] * np.exp(-2.0 * rho * t_c_arr + t_d_arr * math.log(kap))
-        V, V_bound = _frozen(V), _frozen(V_bound)
+        V, V_bound = decay_curves(certificate, Zs, t_c_arr, t_d_arr)
         rho_c, kappa = certificate.rho_c, certificate.kappa
     seg_states = (np.array(seg_z) + np.array(seg_c)[:, None]).T
     return SimulationResult(

@@ -484,3 +484,26 @@ def test_the_square_of_a_cqlf_is_an_exact_quartic_certificate(switching_pair_max
     c, res = setup.exact(out, h)
     assert res.valid, res.reason
     assert c.degree == 4 and independent_check_polynomial(c)
+
+
+def test_simulate_draws_a_polynomial_certificates_bound():
+    """simulate() with a quartic rate certificate: V (degree 4) stays under its certified
+    bound V(0) exp(-4 rho_c t_c) kappa^(2 t_d) along a random schedule, and V is recomputed
+    independently from the states (Fraction-free numpy, the certificate's own P)."""
+    gs = GraphSet.example("directed-switching-pair")
+    r = lmicons.certify(gs, "0.7", rho_c="0.5", kappa="0.9", degree=4)
+    assert r.verdict is Verdict.CERTIFIED and r.certificate.degree == 4
+    cert = r.certificate
+    sim = lmicons.simulate(gs, "0.7", lmicons.Schedule.random(gs, seed=3, segments=30),
+                           certificate=cert)
+    assert sim.bound_respected
+    x = np.asarray(sim.states).T
+    y = x[:, :-1] - x[:, -1:]
+    m = np.stack([mono_vector(row, 2) for row in y])
+    P = np.array([[float(v) for v in row] for row in cert.P])
+    Vo = np.einsum("ki,ij,kj->k", m, P, m)       # from the absolute states (cancellation:
+    big = sim.V > 1e-12 * sim.V[0]               # compare where it is above rounding)
+    assert big.sum() > 10 and np.allclose(Vo[big], sim.V[big], rtol=1e-6)
+    t_c, t_d = np.asarray(sim.ct_time), np.asarray(sim.dt_steps)
+    bound = sim.V[0] * np.exp(-4 * 0.5 * t_c) * 0.9 ** (2 * t_d)
+    assert np.all(sim.V <= bound * (1 + 1e-9))
