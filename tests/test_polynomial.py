@@ -501,9 +501,10 @@ def test_simulate_draws_a_polynomial_certificates_bound():
     y = x[:, :-1] - x[:, -1:]
     m = np.stack([mono_vector(row, 2) for row in y])
     P = np.array([[float(v) for v in row] for row in cert.P])
-    Vo = np.einsum("ki,ij,kj->k", m, P, m)       # from the absolute states (cancellation:
-    big = sim.V > 1e-12 * sim.V[0]               # compare where it is above rounding)
-    assert big.sum() > 10 and np.allclose(Vo[big], sim.V[big], rtol=1e-6)
+    vals = np.asarray(sim.V)
+    vo = np.einsum("ki,ij,kj->k", m, P, m)       # from the absolute states (cancellation:
+    big = vals > 1e-12 * vals[0]                 # compare where it is above rounding)
+    assert big.sum() > 10 and np.allclose(vo[big], vals[big], rtol=1e-6)
     t_c, t_d = np.asarray(sim.ct_time), np.asarray(sim.dt_steps)
-    bound = sim.V[0] * np.exp(-4 * 0.5 * t_c) * 0.9 ** (2 * t_d)
-    assert np.all(sim.V <= bound * (1 + 1e-9))
+    bound = vals[0] * np.exp(-4 * 0.5 * t_c) * 0.9 ** (2 * t_d)
+    assert np.all(vals <= bound * (1 + 1e-9))
