@@ -293,11 +293,12 @@ class PolynomialCertificate(JSONFile):
         base = (f"The switched system on graph set {gs.name!r} ({gs.m} graph(s), {gs.n} agents) "
                 f"reaches consensus under arbitrary switching between the CT modes "
                 f"dx/dt = -L_s x and the DT modes x+ = (I - h L_s) x at "
-                f"h = {fraction_str(self.h)} (and at every h in (0, {fraction_str(self.h)}]), "
-                f"proved by a polynomial Lyapunov function V of degree {self.degree}")
+                f"h = {fraction_str(self.h)}, proved by a polynomial Lyapunov function V of "
+                f"degree {self.degree} (consensus also at every h in "
+                f"(0, {fraction_str(self.h)}], by the extremal-norm argument of proofs/README.md)")
         if self.rho_c == 0 and self.kappa == 1:
             return base + "."
-        return (base + f" with V(x+) <= kappa^{self.d} V(x) (kappa = "
+        return (base + f"; at h = {fraction_str(self.h)}, V(x+) <= kappa^{self.d} V(x) (kappa = "
                 f"{fraction_str(self.kappa)}) in DT modes"
                 + (f" and dV/dt <= -{self.degree} rho_c V (rho_c = "
                    f"{fraction_str(self.rho_c)}) in CT modes" if self.rho_c > 0 else "")

@@ -252,7 +252,10 @@ def _certificate_data(cert: Any, gs: GraphSet, h: Fraction) -> tuple[Any, float,
 def certificate_fits(cert: Any, gs: GraphSet, h: Fraction) -> None:
     """Raise unless ``cert`` is for this graph set and covers the run's ``h``.
 
-    A certificate covers a smaller ``h`` only with ``rho_c = 0`` and ``kappa = 1``.
+    A quadratic certificate covers a smaller ``h`` with ``rho_c = 0`` and ``kappa = 1`` (its
+    ``V`` still decreases there). A polynomial one proves consensus at a smaller ``h`` too, but
+    by an extremal norm, not by its own ``V`` (which need not be convex): its bound is drawn
+    at its own ``h`` only.
 
     Raises
     ------
@@ -268,6 +271,11 @@ def certificate_fits(cert: Any, gs: GraphSet, h: Fraction) -> None:
             raise ArgumentError(f"the certificate is for graph set {c.name!r}, which differs "
                                 f"from {gs.name!r} in its {what}")
     plain = cert.rho_c == 0 and cert.kappa == 1
+    if getattr(cert, "d", 1) > 1 and cert.h != h:
+        raise ArgumentError(
+            f"the polynomial certificate is for h = {fraction_str(cert.h)}, the simulation runs "
+            f"at h = {fraction_str(h)}: its V decreases at its own h (at a smaller h consensus "
+            "is proved by an extremal norm, not by V)")
     if not (cert.h == h or (plain and cert.h >= h)):
         raise ArgumentError(
             f"the certificate is for h = {fraction_str(cert.h)}, the simulation runs at "
