@@ -57,7 +57,7 @@ CERTIFY_CYCLE_BUDGET = 200_000
 #: longest cycle certify() searches (the budget usually stops it first)
 CERTIFY_MAX_LENGTH = 32
 # SDP solves the quadratic search may spend on one claim
-_CLAIM_SOLVES = 16
+_CLAIM_SOLVES = 40     # max_certified_h's default budget: the same search, stopped earlier
 # the rate search aims this far (relative) above the claim
 _AIM = 2e-6
 # the consensus search runs with max_certified_h's default tolerance (the same trajectory)
