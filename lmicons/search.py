@@ -52,6 +52,7 @@ from .exact import (
     to_level,
 )
 from .falsify import smallest_falsified_h
+from .firstorder import make_cqlf_problem
 from .graphs import GraphSet
 from .jsonio import now
 from .lmi import CQLFProblem, SolveOutcome, lyapunov_terms
@@ -635,8 +636,11 @@ class _Engine:
         if out.accurate:
             assert out.P is not None and out.margin is not None
             own = self.fam.value(out.P)
-            note = self._admit(own, Candidate("SDP (Clarabel, cvxpy)", out.P))
-            bound = None if coarse else self.fam.upper_bound(out, theta)
+            label = getattr(self.fam.problem, "label", "SDP (Clarabel, cvxpy)")
+            note = self._admit(own, Candidate(label, out.P))
+            # a first-order solver's negative margin is no claim of infeasibility
+            claims = getattr(self.fam.problem, "claims_infeasibility", True)
+            bound = None if coarse or not claims else self.fam.upper_bound(out, theta)
             if bound is not None and bound < self.hi and (
                     self.best is None or bound > self.best.theta):
                 self.hi, self.hi_basis = bound, "solver"
@@ -682,6 +686,10 @@ class _Engine:
         # A chain that stalls below the best level gives way to the next start; one that
         # stalls at the top is followed by 4., a solve just above it (the bracket).
         used: list[np.ndarray] = []
+        # an inexact (first-order) solver: follow the own levels while they improve by more
+        # than min_step rtol per solve; its margins are no bracket
+        inexact = not getattr(fam.problem, "claims_infeasibility", True)
+        min_step = getattr(fam.problem, "min_step", 0.25)
         while not self.close() and self.budget():
             start = self._starts(used)
             if start is None:
@@ -698,11 +706,13 @@ class _Engine:
                 if not ok:  # no answer: retry once with the plain normalisation
                     ok, margin, own, newP = self.solve("dinkelbach", target, None)
                 step = (own - level) if ok and own is not None and math.isfinite(own) else 0.0
-                if not (ok and margin is not None and margin > _CONVERGED
-                        and step > 0.25 * rtol * self._scale(level)):
+                if not (ok and margin is not None and (margin > _CONVERGED or inexact)
+                        and step > min_step * rtol * self._scale(level)):
                     if coarse:
                         coarse = False  # a coarse answer decides nothing: redo it accurately
                         continue
+                    if inexact:
+                        break
                     if ok and margin is not None and margin > _INFEASIBLE and self.budget():
                         # "feasible" but no better P (solver accuracy at the boundary): ask
                         # once more with the plain normalisation, for the bracket
@@ -779,6 +789,8 @@ def _check_rtol(rtol: float) -> float:
 def _prove_upper(gs: GraphSet, eng: _Engine, rtol: float, h_lo: float
                  ) -> tuple[float | None, CheckResult | None]:
     """Smallest ``H`` with an exact proof that no CQLF exists for ``h >= H``."""
+    if getattr(eng.fam._problem, "dual_search", None) is not None:
+        return _prove_upper_first_order(gs, eng, rtol, h_lo)
     best: float | None = None
     last: CheckResult | None = None
     tried = 0
@@ -808,6 +820,40 @@ def _prove_upper(gs: GraphSet, eng: _Engine, rtol: float, h_lo: float
     return best, last
 
 
+def _prove_upper_first_order(gs: GraphSet, eng: _Engine, rtol: float, h_lo: float
+                             ) -> tuple[float | None, CheckResult | None]:
+    """The dual side at scale: the first-order solver's own dual search (weights
+    ``Z_s >= 0`` minimising ``h_D(Z)``, see :meth:`lmicons.firstorder.FirstOrderCQLF.dual_search`)
+    aimed just inside the target bracket, then proved exactly by :func:`prove_no_cqlf`."""
+    prob = eng.fam.problem
+    best: float | None = None
+    last: CheckResult | None = None
+    start = prob.last_duals
+    for f in (0.8, 3.0, 20.0):
+        target = h_lo / (1 - min(f * rtol, 0.5))
+        if target >= eng.fam.limit or (best is not None and best <= target):
+            break
+        d = prob.dual_search(target, start=start)
+        start = d.duals
+        ok = d.h_bound is not None and h_lo < d.h_bound < eng.fam.limit
+        note = (f"first-order dual search at h = {target:.10g}: h_D = "
+                f"{d.h_bound if d.h_bound is not None else float('nan'):.10g} "
+                f"({d.iterations} iterations)")
+        eng.log("dual", target, "proposal" if ok else "no-bound", None, None, d.seconds, note)
+        if not ok:
+            continue
+        assert d.h_bound is not None
+        H, res = prove_no_cqlf(gs, d.h_bound, d.duals, rtol)
+        last = res
+        eng.log("dual-check", float(H) if H is not None else d.h_bound,
+                "valid" if H is not None else "invalid", None, None, res.seconds if res else 0.0,
+                res.reason if res is not None else "")
+        if H is not None:
+            best = float_above(H)
+            break
+    return best, last
+
+
 def max_certified_h(
     gs: GraphSet,
     *,
@@ -816,6 +862,7 @@ def max_certified_h(
     progress: Progress | None = None,
     falsify: bool = True,
     falsify_options: Mapping[str, Any] | None = None,
+    solver: str = "auto",
 ) -> MaxHResult:
     """The largest sampling period with an exact CQLF certificate, bracketed.
 
@@ -837,6 +884,10 @@ def max_certified_h(
         Passed to :func:`lmicons.falsify.smallest_falsified_h` (``rtol`` default 1e-3,
         ``max_searches`` 12, and the search's ``max_length`` default 16, ``taus``, ...). The
         pruning norm defaults to the certificate's ``P``.
+    solver : {"auto", "clarabel", "first-order"}
+        The SDP seam: Clarabel (interior point) below ``n = FO_CROSSOVER`` agents, the
+        first-order solver of :mod:`lmicons.firstorder` from there on (``"auto"``), or
+        one of them forced.
 
     Returns
     -------
@@ -888,7 +939,9 @@ def max_certified_h(
                           f"no h > 0 works: {nod}", rtol, time.perf_counter() - t0,
                           graph_set=gs.name, disproof=nod)
     lbars = list(orthonormal_reduced(gs))
-    fam = _HFamily(gs, lbars, lambda: CQLFProblem(lbars, ct=False, dt=True),
+    if solver not in ("auto", "clarabel", "first-order"):
+        raise ArgumentError(f"solver must be 'auto', 'clarabel' or 'first-order', got {solver!r}")
+    fam = _HFamily(gs, lbars, lambda: make_cqlf_problem(lbars, ct=False, dt=True, solver=solver),
                    limit=b.h_nec, base=0.0)
     eng = _Engine(fam, rtol, max_solves, steps, progress)
     # the commuting construction degenerates near h_nec for Jordan blocks: try a few levels
@@ -897,7 +950,8 @@ def max_certified_h(
     for cand in cheap_candidates(gs, h=levels):
         eng.add(cand)
     eng.run()
-    if eng.hi_basis == "solver" and eng.best is not None:
+    first_order = getattr(fam._problem, "dual_search", None) is not None
+    if eng.best is not None and (eng.hi_basis == "solver" or (first_order and not eng.close())):
         # the upper end, proved: dual certificates of the solves that came back infeasible,
         # and if none proves a tight bound, one solve a little further up
         proved, no_cqlf = _prove_upper(gs, eng, rtol, eng.best.theta)

@@ -1,0 +1,642 @@
+"""A first-order CQLF solver for large n: smoothed eigenvalue optimization, no N^2 x N^2 matrix.
+
+Interior-point solvers pay for a dense Newton system in the ``N (N + 1) / 2`` entries of ``P``
+(``N = n - 1``): about ``N^6`` work per iteration, minutes at n = 50. This module solves the
+same problems with a handful of ``N x N`` eigendecompositions and matrix products per
+iteration (``O(m N^3)``), so that directed switching sets of n = 100-300 agents can be
+searched (docs/DESIGN.md section 4, "Large n").
+
+**Primal** (:class:`FirstOrderCQLF`, the same ``solve`` interface as
+:class:`lmicons.lmi.CQLFProblem`). At fixed levels the margin problem is
+
+    maximise  phi(P) = min_i lambda_min(N_i^{-1/2} M_i(P) N_i^{-1/2})   over  trace P = N,
+
+with the blocks ``M_i`` of :mod:`lmicons.lmi` (DT ``c P + F - h G``, CT ``F - 2 rho P``, and
+``P`` itself for plain margins) and normalizers ``N_i > 0`` (``I``, or the scaled Dinkelbach
+normalizers of a previous iterate). ``phi`` is concave; it is replaced by its smoothing
+``phi_mu(P) = -mu log sum_i tr exp(-X_i / mu)`` (``X_i`` the normalized blocks), whose gradient
+is ``sum_i M_i^*(N_i^{-1/2} W_i N_i^{-1/2})`` with the *smoothing weights*
+``W_i = exp(-X_i / mu) / Z`` (PSD, total trace 1), and maximised by Nesterov's accelerated
+gradient with adaptive restarts, a secant estimate of the curvature and a decreasing ``mu``.
+Each solve is warm-started from the last ``P``.
+
+**Dual** (:meth:`FirstOrderCQLF.dual_search`). Weights ``Z_s >= 0`` on the DT blocks with
+``C(h) = sum_s (Lbar_s Z_s + Z_s Lbar_s^T) - h sum_s Lbar_s Z_s Lbar_s^T < 0`` prove that no
+CQLF exists at ``h`` or above (:func:`lmicons.verify.verify_no_cqlf`); the smallest such ``h``
+for given ``Z`` is ``h_D(Z) = lambda_max(A(Z), B(Z))``. The dual search minimises ``h_D`` over
+the product of spectraplexes by the mirror image of the primal search: scaled Dinkelbach
+subproblems ``min lambda_max(A(Z) - g_k B(Z), B(Z_k))`` (smoothed, accelerated projected
+gradient) with jumps to each iterate's own level ``h_D``, started from the primal smoothing
+weights. Floating point only proposes: :func:`lmicons.search.prove_no_cqlf` proves the bound
+exactly.
+
+Cost: per iteration one (partial) symmetric eigendecomposition and 4-6 dense products per
+block; memory a few ``N x N`` arrays per block (no ``N^2 x N^2`` object anywhere).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from .lmi import SolveOutcome, _sym, ct_block, dt_block, lyapunov_terms
+
+__all__ = ["FirstOrderCQLF", "DualSearch", "FO_CROSSOVER", "make_cqlf_problem"]
+
+# Below this many agents Clarabel (interior point) is used, above it the first-order solver
+# (measured crossover, benchmarks/bench_large_n.py: at n = 30, m = 3 one Clarabel solve
+# costs about 2 s and the whole first-order search about as much; at n = 40, 14 s).
+FO_CROSSOVER = 36
+
+
+def make_cqlf_problem(lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
+                      solver: str = "auto") -> Any:
+    """The margin problem for a graph set: Clarabel below the crossover, first order above.
+
+    Parameters
+    ----------
+    lbars : sequence of numpy.ndarray
+        Reduced generators ``Lbar_s`` (orthonormal basis).
+    ct, dt : bool
+        Which blocks.
+    solver : {"auto", "clarabel", "first-order"}
+        ``"auto"`` chooses Clarabel for ``n < FO_CROSSOVER`` agents and the first-order
+        solver from there on.
+
+    Returns
+    -------
+    CQLFProblem or FirstOrderCQLF
+        Both have ``solve(h=..., center=..., d_level=..., ...) -> SolveOutcome``.
+
+    Raises
+    ------
+    ValueError
+        Unknown ``solver``.
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> from lmicons.subspace import orthonormal_reduced
+    >>> lb = orthonormal_reduced(GraphSet.example("path-3"))
+    >>> type(make_cqlf_problem(lb, ct=False, dt=True)).__name__
+    'CQLFProblem'
+    >>> type(make_cqlf_problem(lb, ct=False, dt=True, solver="first-order")).__name__
+    'FirstOrderCQLF'
+    """
+    from .lmi import CQLFProblem  # noqa: PLC0415 - avoid building cvxpy models needlessly
+
+    if solver not in ("auto", "clarabel", "first-order"):
+        raise ValueError(f"solver must be 'auto', 'clarabel' or 'first-order', got {solver!r}")
+    n = np.asarray(lbars[0]).shape[0] + 1
+    if solver == "first-order" or (solver == "auto" and n >= FO_CROSSOVER):
+        return FirstOrderCQLF(lbars, ct=ct, dt=dt)
+    return CQLFProblem(lbars, ct=ct, dt=dt)
+
+
+# ---------------------------------------------------------------------------- linear algebra
+def _low_eigh(X: np.ndarray, r: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``r`` smallest eigenpairs of a symmetric matrix (all of them for small sizes)."""
+    n = X.shape[0]
+    if n <= 120 or r >= n // 2:
+        w, U = np.linalg.eigh(X)
+        return w[:r], U[:, :r]
+    w, U = sla.eigh(X, subset_by_index=[0, r - 1], driver="evr", check_finite=False)
+    return w, U
+
+
+class _Smoother:
+    """Soft minimum of the eigenvalues of a list of symmetric matrices, with its weights.
+
+    Keeps, per matrix, how many of its lowest eigenpairs carried weight last time, so that
+    large matrices need only a partial eigendecomposition."""
+
+    def __init__(self, count: int, size: int) -> None:
+        self.rank = [min(size, 8)] * count
+        self.size = size
+
+    def __call__(self, Xs: Sequence[np.ndarray], mu: float
+                 ) -> tuple[float, float, list[tuple[np.ndarray, np.ndarray]]]:
+        """Return ``(min eigenvalue, smoothed min, [(U_i, w_i)])`` with ``sum w = 1``: the
+        smoothing weights ``W_i = U_i diag(w_i) U_i^T``."""
+        pairs = []
+        for i, X in enumerate(Xs):
+            while True:
+                r = self.rank[i]
+                w, U = _low_eigh(X, r)
+                pairs.append((w, U))
+                break
+        lo = min(float(w[0]) for w, _ in pairs)
+        cut = lo + 36.0 * mu
+        out = []
+        total = 0.0
+        for i, (w, U) in enumerate(pairs):
+            # a partial decomposition must reach past the cut (else the weights are short)
+            if len(w) < self.size and w[-1] < cut:
+                r = min(self.size, max(2 * len(w), int(np.searchsorted(w, cut)) + 8))
+                self.rank[i] = r
+                w, U = _low_eigh(Xs[i], r)
+            keep = w < cut
+            e = np.exp(-(w[keep] - lo) / mu)
+            total += float(e.sum())
+            out.append((U[:, keep], e))
+            n_keep = int(keep.sum())
+            self.rank[i] = min(self.size, max(8, n_keep + 8, int(1.25 * n_keep)))
+        smooth = lo - mu * math.log(total)
+        return lo, smooth, [(U, e / total) for U, e in out]
+
+
+# ---------------------------------------------------------------------------- the primal
+@dataclass
+class _Block:
+    """One normalized LMI block ``X = C^{-1} M(P) C^{-T}`` with ``M(P) = a P + F - g G``
+    (``F = L^T P + P L``, ``G = L^T P L``; ``b = 0`` drops ``F`` and ``G``) and
+    ``N = C C^T`` the normalizer."""
+
+    L: np.ndarray | None
+    a: float
+    g: float
+    Ci: np.ndarray          # C^{-1}
+    K: np.ndarray | None    # L C^{-T}
+
+    def forward(self, P: np.ndarray) -> np.ndarray:
+        PCt = P @ self.Ci.T
+        X = self.a * (self.Ci @ PCt) if self.a else np.zeros_like(P)
+        if self.K is not None:
+            Y = self.K.T @ PCt
+            X = X + Y + Y.T
+            if self.g:
+                X = X - self.g * (self.K.T @ (P @ self.K))
+        return _sym(X)
+
+    def adjoint(self, U: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """``M^*(C^{-T} W C^{-1})`` for ``W = U diag(w) U^T``."""
+        V = self.Ci.T @ U                     # C^{-T} U
+        Vw = V * w
+        out = self.a * (Vw @ V.T) if self.a else 0.0
+        if self.K is not None:
+            KU = self.K @ U                   # L C^{-T} U
+            LW = KU * w @ V.T                 # L W'
+            out = out + LW + LW.T
+            if self.g:
+                out = out - self.g * ((KU * w) @ KU.T)
+        return out
+
+
+def _block(k: int, L: np.ndarray | None, a: float, g: float, N: np.ndarray | None) -> _Block:
+    Ci = np.eye(k)
+    if N is not None:
+        try:
+            C = np.linalg.cholesky(_sym(N))
+            Ci = sla.solve_triangular(C, np.eye(k), lower=True)
+        except np.linalg.LinAlgError:
+            Ci = np.eye(k) / math.sqrt(max(float(np.linalg.norm(N, 2)), 1e-300))
+    K = None if L is None else L @ Ci.T
+    return _Block(L, a, g, Ci, K)
+
+
+@dataclass
+class _Run:
+    """Statistics of the last first-order run (for the trace and the benchmark)."""
+
+    iterations: int = 0
+    value: float = -math.inf
+    dual: float = math.inf
+    mu: float = 0.0
+    seconds: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class FirstOrderCQLF:
+    """The CQLF margin problem solved by a first-order method (same interface as
+    :class:`lmicons.lmi.CQLFProblem`).
+
+    Parameters
+    ----------
+    lbars : sequence of numpy.ndarray
+        Reduced generators ``Lbar_s`` (orthonormal basis).
+    ct, dt : bool
+        Include the CT / DT blocks.
+    max_iters : int
+        Iterations per :meth:`solve` (a solve stops earlier when it has a decision).
+    budget_iters : int
+        Iterations over the life of the object (all solves and dual searches): the whole
+        search's work cap. A solve past it returns ``"solver_error"`` (no information).
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> from lmicons.subspace import orthonormal_reduced
+    >>> prob = FirstOrderCQLF(orthonormal_reduced(GraphSet.example("path-3")), ct=False, dt=True)
+    >>> out = prob.solve(h=0.6)
+    >>> out.status, out.margin > 0
+    ('optimal', True)
+
+    Notes
+    -----
+    A returned ``"optimal"`` means: the margin is positive at the returned ``P`` (a
+    proposal, checked exactly later), or the smoothing weights give a floating-point dual
+    bound below zero (then ``margin`` is that bound, ``dt_duals`` the weights). Anything
+    else is ``"optimal_inaccurate"`` (no information). As for Clarabel, the generators are
+    scaled by ``sigma = max_s ||Lbar_s||_2`` inside.
+    """
+
+    solver_name = "first-order"
+    label = "first-order (smoothed eigenvalue ascent)"
+    # for the search engine: a negative margin is no claim that no CQLF exists, and the
+    # own-level chain goes on while a solve gains more than min_step * rtol
+    claims_infeasibility = False
+    min_step = 0.05
+
+    def __init__(self, lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
+                 max_iters: int = 400, budget_iters: int = 60000) -> None:
+        if not (ct or dt):
+            raise ValueError("a CQLF problem needs CT or DT blocks")
+        lbars = [np.asarray(L, dtype=float) for L in lbars]
+        self.k = lbars[0].shape[0]
+        self.sigma = max(float(np.linalg.norm(L, 2)) for L in lbars) or 1.0
+        self.lbars = [L / self.sigma for L in lbars]
+        self.ct, self.dt = ct, dt
+        self.max_iters, self.budget_iters = int(max_iters), int(budget_iters)
+        self.iterations = 0
+        self.solves = 0
+        self.last = _Run()
+        self._P: np.ndarray | None = None      # warm start
+        self._smoother: _Smoother | None = None
+        self._lip: float | None = None
+        self._mu: float | None = None
+        self.last_duals: tuple[np.ndarray, ...] | None = None
+
+    # -- levels (the same scaling as CQLFProblem)
+    def _levels(self, h: float | None, rho: float, kappa: float) -> dict[str, float]:
+        if self.dt and (h is None or h <= 0):
+            raise ValueError("DT blocks need h > 0")
+        hs = 0.0 if h is None else h * self.sigma
+        cs = 0.0 if h is None else (kappa - 1.0) / h / self.sigma
+        return {"h": hs, "c": cs, "rho": rho / self.sigma}
+
+    def blocks(self, P: np.ndarray, *, h: float | None = None, rho: float = 0.0,
+               kappa: float = 1.0) -> list[np.ndarray]:
+        """The LMI blocks at a numeric ``P`` (scaled units; CT blocks first, then DT)."""
+        p = self._levels(h, rho, kappa)
+        out = []
+        if self.ct:
+            out += [_sym(ct_block(L, P, p["rho"])) for L in self.lbars]
+        if self.dt:
+            out += [_sym(dt_block(L, P, p["h"], p["c"])) for L in self.lbars]
+        return out
+
+    def _make_blocks(self, p: dict[str, float], center: np.ndarray | None,
+                     d_level: dict[str, float] | None, p_margin: bool) -> list[_Block]:
+        k = self.k
+        specs: list[tuple[np.ndarray | None, float, float, str]] = []
+        if self.ct:
+            specs += [(L, -2.0 * p["rho"], 0.0, "ct") for L in self.lbars]
+        if self.dt:
+            specs += [(L, p["c"], p["h"], "dt") for L in self.lbars]
+        if center is None:
+            out = [_block(k, L, a, g, None) for L, a, g, _ in specs]
+            if p_margin:
+                out.append(_block(k, None, 1.0, 0.0, None))
+            return out
+        Pk = _sym(np.asarray(center, dtype=float))
+        Pk = Pk * (k / np.trace(Pk))
+        d = d_level or {}
+        ds = {"h": d.get("h", 0.0) * self.sigma, "rho": d.get("rho", 0.0) / self.sigma,
+              "c": d.get("c", 0.0) / self.sigma}
+        norms = []
+        for L, _a, _g, kind in specs:
+            if kind == "ct":
+                moving = ds["rho"] != 0
+                N = 2.0 * ds["rho"] * Pk if moving else _sym(ct_block(L, Pk, p["rho"]))
+            else:
+                moving = ds["h"] != 0 or ds["c"] != 0
+                F, G = lyapunov_terms(L, Pk)
+                N = (ds["h"] * G - ds["c"] * Pk) if moving else _sym(dt_block(L, Pk, p["h"],
+                                                                             p["c"]))
+            norms.append(_sym(N))
+        scale = max(float(np.linalg.norm(N, 2)) for N in norms) or 1.0
+        return [_block(k, L, a, g, N / scale) for (L, a, g, _), N in zip(specs, norms,
+                                                                       strict=True)]
+
+    # -- the smoothed objective
+    def _evaluate(self, blocks: list[_Block], P: np.ndarray, mu: float
+                  ) -> tuple[float, float, np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+        assert self._smoother is not None
+        Xs = [b.forward(P) for b in blocks]
+        lo, smooth, weights = self._smoother(Xs, mu)
+        grad = np.zeros_like(P)
+        for b, (U, w) in zip(blocks, weights, strict=True):
+            if len(w):
+                grad += b.adjoint(U, w)
+        grad = _sym(grad)
+        return lo, smooth, grad, weights
+
+    def _dual_value(self, grad: np.ndarray) -> float:
+        """Upper bound on the margin from the smoothing weights: for ``P >= 0`` with
+        ``trace P = N``, ``phi(P) <= <grad, P> <= N lambda_max(grad)``."""
+        return self.k * float(np.linalg.eigvalsh(grad)[-1])
+
+    def solve(self, *, h: float | None = None, rho: float = 0.0, kappa: float = 1.0,
+              center: np.ndarray | None = None, d_level: dict[str, float] | None = None,
+              max_calls: int = 2, coarse: bool = False, p_margin: bool = True,
+              max_iters: int | None = None, target: float | None = None) -> SolveOutcome:
+        """Maximise the margin at the given levels (see :class:`lmicons.lmi.CQLFProblem`).
+
+        Parameters
+        ----------
+        h, rho, kappa, center, d_level, p_margin
+            As for :meth:`lmicons.lmi.CQLFProblem.solve`.
+        max_calls, coarse
+            Accepted for the interface; ``coarse`` halves the iteration cap.
+        max_iters : int, optional
+            Iteration cap of this solve (default the object's ``max_iters``).
+        target : float, optional
+            Stop as soon as the margin exceeds it (default: a positive margin that is no
+            longer improving, or the dual bound below zero).
+
+        Returns
+        -------
+        SolveOutcome
+            ``status`` ``"optimal"`` with a positive margin (a candidate ``P``) or a negative
+            floating-point dual bound (``dt_duals`` holds the weights); ``"optimal_inaccurate"``
+            when neither was reached; ``"solver_error"`` when the iteration budget is spent.
+        """
+        t0 = time.perf_counter()
+        self.solves += 1
+        left = self.budget_iters - self.iterations
+        if left <= 0:
+            return SolveOutcome("solver_error", None, None, 0.0, 1)
+        cap = min(left, int(max_iters or self.max_iters) // (2 if coarse else 1))
+        p = self._levels(h, rho, kappa)
+        blocks = self._make_blocks(p, center, d_level, p_margin and center is None)
+        k = self.k
+        if self._smoother is None or len(self._smoother.rank) != len(blocks):
+            self._smoother = _Smoother(len(blocks), k)
+        start = center if center is not None else self._P
+        P = np.eye(k) if start is None else _sym(np.asarray(start, dtype=float))
+        P = P * (k / np.trace(P))
+        res = self._ascend(blocks, P, cap, target)
+        self.iterations += res.iterations
+        res.seconds = time.perf_counter() - t0
+        self.last = res
+        Pb = res.extra["P"]
+        self._P = Pb
+        duals = None
+        if self.dt:
+            ws = res.extra["weights"]
+            nct = len(self.lbars) if self.ct else 0
+            duals = tuple(
+                _sym(blocks[nct + s].Ci.T @ ((U * w) @ U.T) @ blocks[nct + s].Ci)
+                for s, (U, w) in enumerate(ws[nct:nct + len(self.lbars)]))
+        if duals is not None:
+            self.last_duals = duals
+        return SolveOutcome("optimal", res.value, Pb, res.seconds, 1, duals)
+
+    def _ascend(self, blocks: list[_Block], P0: np.ndarray, cap: int,
+                target: float | None) -> _Run:
+        """Accelerated gradient ascent on the smoothed margin over ``trace P = N``."""
+        k = self.k
+        run = _Run()
+        eye = np.eye(k)
+        Xs = [b.forward(P0) for b in blocks]
+        lo0 = min(float(np.linalg.eigvalsh(X)[0]) for X in Xs)
+        size = max(float(np.linalg.norm(X, 2)) for X in Xs)
+        mu = self._mu if self._mu is not None else 0.02 * max(abs(lo0), 1e-2 * size)
+        mu = min(max(mu, 1e-6 * size), 0.05 * size)
+        lip = self._lip if self._lip is not None else size / mu
+        x = P0.copy()
+        y = x.copy()
+        tk = 1.0
+        best_lo, best_P, best_w = -math.inf, x.copy(), None
+        best_smooth, anchor = -math.inf, x.copy()
+        g_prev = y_prev = None
+        dual = math.inf
+        last_gain = 0
+        halvings = 0
+        for it in range(1, cap + 1):
+            lo, smooth, g, weights = self._evaluate(blocks, y, mu)
+            run.iterations = it
+            if not (math.isfinite(lo) and math.isfinite(smooth)):
+                y, x, tk, lip = anchor.copy(), anchor.copy(), 1.0, 4.0 * lip
+                g_prev = None
+                continue
+            if lo > best_lo:
+                if lo > best_lo + 1e-2 * mu:
+                    last_gain = it
+                best_lo, best_P, best_w = lo, y.copy(), weights
+            if smooth < best_smooth - 1e-3 * mu:
+                # the step overshot: back to the best point, stronger curvature, no momentum
+                y, x, tk, lip = anchor.copy(), anchor.copy(), 1.0, 2.0 * lip
+                g_prev = None
+                continue
+            if smooth > best_smooth:
+                best_smooth, anchor = smooth, y.copy()
+            gp = g - (np.trace(g) / k) * eye
+            if g_prev is not None:
+                dy, dg = y - y_prev, gp - g_prev
+                den = float(np.vdot(dy, dy))
+                if den > 0:
+                    est = math.sqrt(float(np.vdot(dg, dg)) / den)
+                    if math.isfinite(est) and est > 0:
+                        lip = max(0.8 * lip, est)
+            g_prev, y_prev = gp, y
+            x_new = y + gp / lip
+            if float(np.vdot(gp, x_new - x)) < 0:
+                tk = 1.0
+            t_next = 0.5 * (1 + math.sqrt(1 + 4 * tk * tk))
+            y = x_new + ((tk - 1) / t_next) * (x_new - x)
+            x, tk = x_new, t_next
+            if it % 10 == 0:
+                if best_lo <= 0:
+                    dual = min(dual, self._dual_value(g))
+                    if dual < 0:
+                        break  # infeasible (floating-point dual bound)
+                if target is not None and best_lo >= target:
+                    break
+                if it - last_gain >= 20:
+                    if best_lo > 0 and halvings >= 2:
+                        break  # a positive margin that no longer improves
+                    halvings += 1
+                    if halvings > 10:
+                        break
+                    mu *= 0.5
+                    lip *= 2.0
+                    tk, best_smooth, last_gain = 1.0, -math.inf, it
+                    y, x, g_prev = best_P.copy(), best_P.copy(), None
+                    anchor = best_P.copy()
+        self._lip, self._mu = lip, 2.0 * mu
+        run.value, run.dual, run.mu = best_lo, dual, mu
+        if best_w is None:
+            best_w = self._evaluate(blocks, best_P, mu)[3]
+        run.extra = {"P": _sym(best_P), "weights": best_w}
+        return run
+
+
+def _simplex_projection(v: np.ndarray, total: float = 1.0) -> np.ndarray:
+    """Euclidean projection of a vector onto ``{x >= 0, sum x = total}``."""
+    u = np.sort(v)[::-1]
+    css = np.cumsum(u) - total
+    idx = np.arange(1, len(u) + 1)
+    cond = u - css / idx > 0
+    r = int(idx[cond][-1])
+    theta = css[r - 1] / r
+    return np.maximum(v - theta, 0.0)
+
+
+def _spectraplex_projection(Ws: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Projection onto ``{W_s >= 0, sum_s trace W_s = 1}`` (Frobenius norm)."""
+    eig = [np.linalg.eigh(_sym(W)) for W in Ws]
+    lam = _simplex_projection(np.concatenate([w for w, _ in eig]))
+    out, i = [], 0
+    for w, U in eig:
+        lw = lam[i:i + len(w)]
+        i += len(w)
+        keep = lw > 0
+        out.append((U[:, keep] * lw[keep]) @ U[:, keep].T)
+    return out
+
+
+@dataclass(frozen=True)
+class DualSearch:
+    """Result of :meth:`FirstOrderCQLF.dual_search` (floating point: a proposal).
+
+    Attributes
+    ----------
+    h_bound : float or None
+        ``h_D(Z) = lambda_max(A(Z), B(Z))`` of the best weights (unscaled ``h``): no CQLF
+        exists above it once :func:`lmicons.search.prove_no_cqlf` has proved it.
+    duals : tuple of numpy.ndarray
+        The weights ``Z_s >= 0`` (orthonormal basis), one per graph.
+    iterations : int
+    seconds : float
+    """
+
+    h_bound: float | None
+    duals: tuple[np.ndarray, ...] = field(repr=False)
+    iterations: int = 0
+    seconds: float = 0.0
+
+
+def _dual_level(Ls: Sequence[np.ndarray], Ws: Sequence[np.ndarray]) -> float:
+    """``lambda_max(A(W), B(W))`` (scaled units), ``inf`` when ``B`` is not > 0."""
+    A = sum(L @ W + W @ L.T for L, W in zip(Ls, Ws, strict=True))
+    B = sum(L @ W @ L.T for L, W in zip(Ls, Ws, strict=True))
+    try:
+        w = sla.eigh(_sym(A), _sym(B), eigvals_only=True, check_finite=False)
+    except (np.linalg.LinAlgError, ValueError):
+        return math.inf
+    v = float(w[-1])
+    return v if math.isfinite(v) else math.inf
+
+
+def _dual_ascent(Ls: Sequence[np.ndarray], g: float, Ws: list[np.ndarray], cap: int,
+                 smoother: _Smoother, deadline: float | None
+                 ) -> tuple[list[np.ndarray], float, int]:
+    """Maximise the smoothed ``lambda_min(-(A(W) - g B(W)))`` over the product
+    spectraplex (accelerated projected gradient). Returns the best ``W``, its value and
+    the iterations used; a positive value proves (in floating point) ``h_D(W) < g``."""
+    k = Ls[0].shape[0]
+
+    def forward(W: Sequence[np.ndarray]) -> np.ndarray:
+        S = np.zeros((k, k))
+        for L, Z in zip(Ls, W, strict=True):
+            LZ = L @ Z
+            S += LZ + LZ.T - g * (LZ @ L.T)
+        return -_sym(S)
+
+    def grad(U: np.ndarray, w: np.ndarray) -> list[np.ndarray]:
+        out = []
+        for L in Ls:
+            LtU = L.T @ U
+            F = (LtU * w) @ U.T
+            out.append(-_sym(F + F.T - g * ((LtU * w) @ LtU.T)))
+        return out
+
+    X0 = forward(Ws)
+    size = float(np.linalg.norm(X0, 2)) or 1.0
+    lo0 = float(np.linalg.eigvalsh(X0)[0])
+    mu = 0.02 * max(abs(lo0), 1e-2 * size)
+    lip = size / mu
+    x = [W.copy() for W in Ws]
+    y = [W.copy() for W in Ws]
+    tk = 1.0
+    best, best_W = -math.inf, [W.copy() for W in Ws]
+    best_s, anchor = -math.inf, [W.copy() for W in Ws]
+    g_prev = y_prev = None
+    last_gain, halvings, it = 0, 0, 0
+    for it in range(1, cap + 1):
+        lo, smooth, weights = smoother([forward(y)], mu)
+        U, w = weights[0]
+        if lo > best:
+            if lo > best + 1e-2 * mu:
+                last_gain = it
+            best, best_W = lo, [Z.copy() for Z in y]
+        if not math.isfinite(smooth) or smooth < best_s - 1e-3 * mu:
+            y, x, tk, lip, g_prev = ([Z.copy() for Z in anchor], [Z.copy() for Z in anchor],
+                                     1.0, 2.0 * lip, None)
+            continue
+        if smooth > best_s:
+            best_s, anchor = smooth, [Z.copy() for Z in y]
+        gr = grad(U, w)
+        if g_prev is not None:
+            num = sum(float(np.vdot(a - b, a - b)) for a, b in zip(gr, g_prev, strict=True))
+            den = sum(float(np.vdot(a - b, a - b)) for a, b in zip(y, y_prev, strict=True))
+            if den > 0 and num > 0:
+                lip = max(0.8 * lip, math.sqrt(num / den))
+        g_prev, y_prev = gr, y
+        x_new = _spectraplex_projection([Z + G / lip for Z, G in zip(y, gr, strict=True)])
+        if sum(float(np.vdot(G, a - b)) for G, a, b in zip(gr, x_new, x, strict=True)) < 0:
+            tk = 1.0
+        t_next = 0.5 * (1 + math.sqrt(1 + 4 * tk * tk))
+        beta = (tk - 1) / t_next
+        y = [a + beta * (a - b) for a, b in zip(x_new, x, strict=True)]
+        # momentum can leave the cone: keep y feasible
+        if beta > 0:
+            y = _spectraplex_projection(y)
+        x, tk = x_new, t_next
+        if it % 10 == 0:
+            if best > 0 and it - last_gain >= 20:
+                break
+            if deadline is not None and time.perf_counter() > deadline:
+                break
+            if it - last_gain >= 20:
+                halvings += 1
+                if halvings > 10:
+                    break
+                mu *= 0.5
+                lip *= 2.0
+                tk, best_s, last_gain = 1.0, -math.inf, it
+                y, x, g_prev = ([Z.copy() for Z in best_W], [Z.copy() for Z in best_W], None)
+                anchor = [Z.copy() for Z in best_W]
+    return best_W, best, it
+
+
+def _dual_search(prob: FirstOrderCQLF, h: float, start: Sequence[np.ndarray] | None,
+                 max_iters: int, deadline: float | None) -> DualSearch:
+    t0 = time.perf_counter()
+    k, m = prob.k, len(prob.lbars)
+    Ls = prob.lbars
+    if start is None:
+        Ws = [np.eye(k) / (k * m) for _ in range(m)]
+    else:
+        Ws = [_sym(np.asarray(Z, dtype=float)) for Z in start]
+        tot = sum(float(np.trace(Z)) for Z in Ws) or 1.0
+        # mix with a little of the identity: B(W) > 0 and every direction gets a weight
+        Ws = _spectraplex_projection([0.9 * Z / tot + 0.1 * np.eye(k) / (k * m) for Z in Ws])
+    smoother = _Smoother(1, k)
+    g = h * prob.sigma
+    Ws, val, its = _dual_ascent(Ls, g, Ws, max_iters, smoother, deadline)
+    level = _dual_level(Ls, Ws)
+    prob.iterations += its
+    hb = level / prob.sigma if math.isfinite(level) else None
+    return DualSearch(hb, tuple(Ws), its, time.perf_counter() - t0)
+
+
+FirstOrderCQLF.dual_search = lambda self, h, start=None, max_iters=400, deadline=None: (  # type: ignore[attr-defined]
+    _dual_search(self, h, start, max_iters, deadline))
