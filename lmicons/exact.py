@@ -482,52 +482,132 @@ def _as_float(X: flint.fmpq_mat) -> np.ndarray:
     return np.array([float(v) for v in X.entries()], dtype=float).reshape(n, m)
 
 
-def _congruence_dominance(num: flint.fmpz_mat, Xf: np.ndarray) -> bool:
-    """Try to prove ``num > 0`` by an exact congruence ``U^T num U`` that is strictly
-    diagonally dominant with a positive diagonal (Gershgorin), ``U`` upper triangular with
-    a nonzero diagonal (so nonsingular). Returns False when the attempt does not succeed;
-    that says nothing about ``num``."""
+def _integer_congruence(Xf: np.ndarray, bits: int = 40) -> tuple[flint.fmpz_mat, list[int]] | None:
+    """An integer upper-triangular ``U`` with ``U^T X U ~ D^2`` from a floating Cholesky
+    factor of ``Xf``; columns scaled to ``bits`` bits (``D = diag(2^e_j)``). None when the
+    float factorisation fails (``Xf`` numerically not positive definite)."""
     n = Xf.shape[0]
     scale = float(np.max(np.abs(Xf)))
     if not np.isfinite(scale) or scale == 0.0:
-        return False
+        return None
     try:
         C = np.linalg.cholesky(Xf / scale)
     except np.linalg.LinAlgError:
-        return False
+        return None
     W = sla.solve_triangular(C, np.eye(n), lower=True).T  # upper triangular, W^T X W ~ I
     if not np.all(np.isfinite(W)):
-        return False
-    exps = []
-    cols = []
-    for j in range(n):
-        colmax = float(np.max(np.abs(W[: j + 1, j])))
-        if colmax == 0.0:
-            return False
-        e = 40 - math.frexp(colmax)[1]
-        exps.append(e)
-        cols.append([int(round(math.ldexp(float(W[i, j]), e))) if i <= j else 0
-                     for i in range(n)])
-        if cols[-1][j] == 0:
-            return False
-    Wi = flint.fmpz_mat(n, n, [cols[j][i] for i in range(n) for j in range(n)])
-    Y = Wi.transpose() * num * Wi
-    # Y = D (U^T num U) D with D = diag(2^e_j); test diagonal dominance of U^T num U, i.e.
-    # Y_ii 2^-e_i > sum_{j != i} |Y_ij| 2^-e_j, scaled to integers by 2^emax.
+        return None
+    colmax = np.max(np.abs(W), axis=0)
+    if np.any(colmax == 0):
+        return None
+    exps = [bits - math.frexp(float(c))[1] for c in colmax]
+    Wi = np.triu(np.rint(np.ldexp(W, np.array(exps)[None, :])))
+    if np.any(np.diag(Wi) == 0):
+        return None
+    U = flint.fmpz_mat(n, n, [int(v) for v in Wi.ravel()])
+    return U, exps
+
+
+def _dominant(Y: flint.fmpz_mat, exps: Sequence[int]) -> bool:
+    """Exact test: ``D^{-1} Y D^{-1}`` (``D = diag(2^e_i)``) is strictly diagonally dominant
+    with a positive diagonal, i.e. ``Y_ii 2^-e_i > sum_{j != i} |Y_ij| 2^-e_j``."""
+    n = Y.nrows()
     emax = max(exps)
+    shifts = [emax - e for e in exps]
     rows = Y.tolist()
     for i in range(n):
         row = rows[i]
-        diag = int(row[i]) << (emax - exps[i])
+        diag = int(row[i]) << shifts[i]
         if diag <= 0:
             return False
         off = 0
         for j in range(n):
             if j != i:
-                off += abs(int(row[j])) << (emax - exps[j])
+                v = int(row[j])
+                if v:
+                    off += abs(v) << shifts[j]
         if diag <= off:
             return False
     return True
+
+
+def _scaled_float(Y: flint.fmpz_mat, exps: Sequence[int]) -> np.ndarray:
+    """``D^{-1} Y D^{-1}`` in floating point (entries rounded from the exact integers)."""
+    n = Y.nrows()
+    e = np.array(exps, dtype=float)
+    vals = np.array([float(v) if abs(int(v)).bit_length() < 1000 else math.inf
+                     for v in Y.entries()], dtype=float).reshape(n, n)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return vals * np.exp2(-e)[:, None] * np.exp2(-e)[None, :]
+
+
+def _congruence_dominance(num: flint.fmpz_mat, Xf: np.ndarray, bits: int = 40) -> bool:
+    """Try to prove ``num > 0`` by an exact congruence ``U^T num U`` that is strictly
+    diagonally dominant with a positive diagonal (Gershgorin), ``U`` upper triangular with
+    a nonzero diagonal (so nonsingular). If the first congruence is not dominant enough
+    (an ill-conditioned ``num``: the float factor is inaccurate), it is refined once: a
+    second integer congruence from the float Cholesky factor of the exact (scaled)
+    ``U^T num U``, which is well conditioned. Returns False when the attempt does not
+    succeed; that says nothing about ``num``."""
+    first = _integer_congruence(Xf, bits)
+    if first is None:
+        return False
+    U, exps = first
+    Y = U.transpose() * num * U
+    if _dominant(Y, exps):
+        return True
+    Yf = _scaled_float(Y, exps)              # D^-1 Y D^-1, D = diag(2^e): near I
+    if not np.all(np.isfinite(Yf)):
+        return False
+    try:
+        C2 = np.linalg.cholesky(0.5 * (Yf + Yf.T))
+    except np.linalg.LinAlgError:
+        return False
+    W2 = sla.solve_triangular(C2, np.eye(Yf.shape[0]), lower=True).T  # W2^T Yf W2 ~ I
+    if not np.all(np.isfinite(W2)):
+        return False
+    # V = D^-1 W2 D_F as integers: V_ij = round(W2_ij 2^(F_j - e_i)); with
+    # F_j = 40 + max(e) - log2(colmax W2_j) the rounding is ~2^-40 relative in every column
+    e = np.array(exps)
+    colmax = np.max(np.abs(W2), axis=0)
+    if np.any(colmax == 0):
+        return False
+    F = [40 + int(e.max()) - math.frexp(float(c))[1] for c in colmax]
+    n = Yf.shape[0]
+    cols = []
+    for j in range(n):
+        cols.append([int(round(math.ldexp(float(W2[i, j]), F[j] - int(e[i])))) if i <= j else 0
+                     for i in range(n)])
+        if cols[j][j] == 0:
+            return False
+    V = flint.fmpz_mat(n, n, [cols[j][i] for i in range(n) for j in range(n)])
+    # (U V)^T num (U V) = V^T Y V ~ D_F^2: U V is upper triangular with nonzero diagonal
+    return _dominant(V.transpose() * Y * V, F)
+
+
+def _negative_direction(num: flint.fmpz_mat, Xf: np.ndarray) -> bool:
+    """Try to prove ``num`` is *not* positive definite: a nonpositive diagonal entry, or an
+    integer vector ``v`` (the rounded float eigenvector of the smallest eigenvalue) with
+    ``v^T num v <= 0`` exactly. False says nothing."""
+    n = Xf.shape[0]
+    if any(num[i, i] <= 0 for i in range(n)):
+        return True
+    if not np.all(np.isfinite(Xf)):
+        return False
+    try:
+        w, V = np.linalg.eigh(0.5 * (Xf + Xf.T))
+    except np.linalg.LinAlgError:
+        return False
+    if w[0] > 1e-8 * max(abs(float(w[-1])), 1e-300):
+        return False  # clearly positive in floating point: no witness to look for
+    v = V[:, 0]
+    e = 30 - math.frexp(float(np.max(np.abs(v))))[1]
+    iv = [int(x) for x in np.rint(np.ldexp(v, e))]
+    if not any(iv):
+        return False
+    col = flint.fmpz_mat(n, 1, iv)
+    q = (col.transpose() * num * col)[0, 0]
+    return q <= 0
 
 
 def _leading_minors_positive(num: flint.fmpz_mat) -> bool:
@@ -558,18 +638,24 @@ def is_positive_definite(X: flint.fmpq_mat) -> PDCheck:
     --------
     >>> is_positive_definite(fmpq_matrix([[2, -1], [-1, 2]])).positive_definite
     True
-    >>> is_positive_definite(fmpq_matrix([[1, 1], [1, 1]])).positive_definite
-    False
+    >>> r = is_positive_definite(fmpq_matrix([[1, 1], [1, 1]]))
+    >>> r.positive_definite, r.method
+    (False, 'negative-direction')
 
     Notes
     -----
-    First a fast proof is attempted: from a floating Cholesky factor ``C`` of ``X`` an
-    integer upper-triangular ``U ~ C^{-T}`` is formed and ``U^T X U`` is computed exactly; if
-    it is strictly diagonally dominant with positive diagonal, ``X > 0`` by Gershgorin and
-    congruence. Otherwise the answer is decided by fraction-free LU (Bareiss) over the
-    integers: ``X > 0`` iff every leading principal minor is positive (Sylvester). Both are
-    exact; floating point only chooses ``U``. Cost: O(n^3) big-integer operations in FLINT;
-    about 0.05 s at n = 100 for the fast path, 0.6 s for the fallback.
+    Fast exact proofs first, in integer arithmetic (FLINT): from a floating Cholesky
+    factor ``C`` of ``X`` an integer upper-triangular ``U ~ C^{-T}`` is formed and
+    ``U^T X U`` computed exactly; if it is strictly diagonally dominant with positive
+    diagonal, ``X > 0`` by Gershgorin and congruence. If not (``X`` ill-conditioned), the
+    congruence is refined once from the exact ``U^T X U`` (method
+    ``"congruence+gershgorin"`` either way). If the float Cholesky fails, an integer
+    vector ``v`` with ``v^T X v <= 0`` is sought (``"negative-direction"``: not PD,
+    proved). Only when neither succeeds does fraction-free LU (Bareiss) decide:
+    ``X > 0`` iff every leading principal minor is positive (Sylvester,
+    ``"leading-minors"``). All decisions are exact; floating point only chooses ``U`` and
+    ``v``. Cost: O(n^3) big-integer operations; about 0.05 s at n = 100 and 0.4 s at
+    n = 300 for the fast paths, while the LU fallback takes seconds to minutes at n >= 200.
     """
     n = X.nrows()
     if X.ncols() != n:
@@ -582,8 +668,11 @@ def is_positive_definite(X: flint.fmpq_mat) -> PDCheck:
     if den < 0:  # pragma: no cover - FLINT keeps denominators positive
         num = -num
     Xf = _as_float(X)
-    if np.all(np.isfinite(Xf)) and _congruence_dominance(num, Xf):
+    finite = bool(np.all(np.isfinite(Xf)))
+    if finite and _congruence_dominance(num, Xf):
         return PDCheck(True, "congruence+gershgorin")
+    if _negative_direction(num, Xf):
+        return PDCheck(False, "negative-direction")
     return PDCheck(_leading_minors_positive(num), "leading-minors")
 
 

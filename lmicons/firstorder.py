@@ -53,6 +53,9 @@ __all__ = ["FirstOrderCQLF", "DualSearch", "FO_CROSSOVER", "make_cqlf_problem"]
 # (measured crossover, benchmarks/bench_large_n.py: at n = 30, m = 3 one Clarabel solve
 # costs about 2 s and the whole first-order search about as much; at n = 40, 14 s).
 FO_CROSSOVER = 36
+# the smoothing parameter mu is multiplied by _MU_FACTOR after _STALL iterations without gain
+_STALL = 20
+_MU_FACTOR = 0.5
 
 
 def make_cqlf_problem(lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
@@ -97,6 +100,21 @@ def make_cqlf_problem(lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
     if solver == "first-order" or (solver == "auto" and n >= FO_CROSSOVER):
         return FirstOrderCQLF(lbars, ct=ct, dt=dt)
     return CQLFProblem(lbars, ct=ct, dt=dt)
+
+
+def default_budget(n: int) -> int:
+    """Primal iterations a whole search may spend on ``n`` agents (the dual search gets a
+    third of it on top): 6000 up to n = 100, then ``6000 (100 / n)^0.85`` (2350 at
+    n = 300), so that the search stays within about a minute at n = 100 and five minutes
+    at n = 300 on 2 cores (one iteration costs ``O(m n^3)``: about 5 ms at n = 100 and
+    80 ms at n = 300 for m = 3).
+
+    Examples
+    --------
+    >>> default_budget(50), default_budget(300)
+    (6000, 2350)
+    """
+    return int(6000 * min(1.0, (100.0 / n) ** 0.85))
 
 
 # ---------------------------------------------------------------------------- linear algebra
@@ -254,7 +272,7 @@ class FirstOrderCQLF:
     min_step = 0.05
 
     def __init__(self, lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
-                 max_iters: int = 400, budget_iters: int = 60000) -> None:
+                 max_iters: int = 400, budget_iters: int | None = None) -> None:
         if not (ct or dt):
             raise ValueError("a CQLF problem needs CT or DT blocks")
         lbars = [np.asarray(L, dtype=float) for L in lbars]
@@ -262,6 +280,8 @@ class FirstOrderCQLF:
         self.sigma = max(float(np.linalg.norm(L, 2)) for L in lbars) or 1.0
         self.lbars = [L / self.sigma for L in lbars]
         self.ct, self.dt = ct, dt
+        if budget_iters is None:
+            budget_iters = default_budget(self.k + 1)
         self.max_iters, self.budget_iters = int(max_iters), int(budget_iters)
         self.iterations = 0
         self.solves = 0
@@ -405,11 +425,11 @@ class FirstOrderCQLF:
         run = _Run()
         eye = np.eye(k)
         Xs = [b.forward(P0) for b in blocks]
-        lo0 = min(float(np.linalg.eigvalsh(X)[0]) for X in Xs)
         size = max(float(np.linalg.norm(X, 2)) for X in Xs)
-        mu = self._mu if self._mu is not None else 0.02 * max(abs(lo0), 1e-2 * size)
-        mu = min(max(mu, 1e-6 * size), 0.05 * size)
-        lip = self._lip if self._lip is not None else size / mu
+        ndim = max(3, len(blocks) * k)
+        lo0 = min(float(np.linalg.eigvalsh(X)[0]) for X in Xs)
+        mu = min(max(0.02 * max(abs(lo0), 1e-2 * size), 1e-9 * size), 0.05 * size)
+        lip = size / mu if self._lip is None or self._mu is None else self._lip * self._mu / mu
         x = P0.copy()
         y = x.copy()
         tk = 1.0
@@ -453,24 +473,28 @@ class FirstOrderCQLF:
             y = x_new + ((tk - 1) / t_next) * (x_new - x)
             x, tk = x_new, t_next
             if it % 10 == 0:
-                if best_lo <= 0:
-                    dual = min(dual, self._dual_value(g))
-                    if dual < 0:
-                        break  # infeasible (floating-point dual bound)
+                # the smoothing weights bound the optimum: t* <= N lambda_max(grad)
+                dual = min(dual, self._dual_value(g))
+                if dual < 0 and best_lo <= 0:
+                    break  # no positive margin exists (floating-point dual bound)
                 if target is not None and best_lo >= target:
                     break
-                if it - last_gain >= 20:
+                if it - last_gain >= _STALL:
                     if best_lo > 0 and halvings >= 2:
                         break  # a positive margin that no longer improves
                     halvings += 1
                     if halvings > 10:
                         break
-                    mu *= 0.5
-                    lip *= 2.0
+                    new_mu = _MU_FACTOR * mu
+                else:
+                    new_mu = mu
+                if new_mu != mu:
+                    lip *= mu / new_mu
+                    mu = new_mu
                     tk, best_smooth, last_gain = 1.0, -math.inf, it
                     y, x, g_prev = best_P.copy(), best_P.copy(), None
                     anchor = best_P.copy()
-        self._lip, self._mu = lip, 2.0 * mu
+        self._lip, self._mu = lip, mu
         run.value, run.dual, run.mu = best_lo, dual, mu
         if best_w is None:
             best_w = self._evaluate(blocks, best_P, mu)[3]
@@ -536,26 +560,29 @@ def _dual_level(Ls: Sequence[np.ndarray], Ws: Sequence[np.ndarray]) -> float:
 
 
 def _dual_ascent(Ls: Sequence[np.ndarray], g: float, Ws: list[np.ndarray], cap: int,
-                 smoother: _Smoother, deadline: float | None
+                 smoother: _Smoother, deadline: float | None, Ci: np.ndarray | None = None
                  ) -> tuple[list[np.ndarray], float, int]:
-    """Maximise the smoothed ``lambda_min(-(A(W) - g B(W)))`` over the product
-    spectraplex (accelerated projected gradient). Returns the best ``W``, its value and
-    the iterations used; a positive value proves (in floating point) ``h_D(W) < g``."""
+    """Maximise the smoothed ``lambda_min(-C^{-1} (A(W) - g B(W)) C^{-T})`` over the
+    product spectraplex (accelerated projected gradient; ``C = I`` or the Cholesky factor
+    of a previous ``B(W_k)``). Returns the best ``W``, its value and the iterations used;
+    a positive value means (in floating point) ``h_D(W) < g``."""
     k = Ls[0].shape[0]
+    Ci = np.eye(k) if Ci is None else Ci
 
     def forward(W: Sequence[np.ndarray]) -> np.ndarray:
         S = np.zeros((k, k))
         for L, Z in zip(Ls, W, strict=True):
             LZ = L @ Z
             S += LZ + LZ.T - g * (LZ @ L.T)
-        return -_sym(S)
+        return -_sym(Ci @ S @ Ci.T)
 
     def grad(U: np.ndarray, w: np.ndarray) -> list[np.ndarray]:
+        V = Ci.T @ U                        # E' = C^{-T} E C^{-1} = V diag(w) V^T
         out = []
         for L in Ls:
-            LtU = L.T @ U
-            F = (LtU * w) @ U.T
-            out.append(-_sym(F + F.T - g * ((LtU * w) @ LtU.T)))
+            LtV = L.T @ V
+            F = (LtV * w) @ V.T
+            out.append(-_sym(F + F.T - g * ((LtV * w) @ LtV.T)))
         return out
 
     X0 = forward(Ws)
@@ -630,13 +657,33 @@ def _dual_search(prob: FirstOrderCQLF, h: float, start: Sequence[np.ndarray] | N
         # mix with a little of the identity: B(W) > 0 and every direction gets a weight
         Ws = _spectraplex_projection([0.9 * Z / tot + 0.1 * np.eye(k) / (k * m) for Z in Ws])
     smoother = _Smoother(1, k)
-    g = h * prob.sigma
-    Ws, val, its = _dual_ascent(Ls, g, Ws, max_iters, smoother, deadline)
+    target = h * prob.sigma
+    # plain ascent at the target level first, then scaled Dinkelbach steps on the dual
+    # level h_D(W) = lambda_max(A(W), B(W)): normalised by B(W_k), jump to each W's level
+    Ws, _, its = _dual_ascent(Ls, target, Ws, max_iters // 2, smoother, deadline)
     level = _dual_level(Ls, Ws)
+    best_W, best_level = Ws, level
+    while its < max_iters and best_level > target:
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        B = sum(L @ W @ L.T for L, W in zip(Ls, best_W, strict=True))
+        try:
+            C = np.linalg.cholesky(_sym(B))
+        except np.linalg.LinAlgError:
+            break
+        scale = math.sqrt(max(float(np.linalg.norm(B, 2)), 1e-300))
+        Ci = sla.solve_triangular(C / scale, np.eye(k), lower=True)
+        Ws, val, used = _dual_ascent(Ls, best_level, best_W, min(200, max_iters - its),
+                                     smoother, deadline, Ci)
+        its += used
+        level = _dual_level(Ls, Ws)
+        if not level < best_level * (1 - 1e-6):
+            break
+        best_W, best_level = Ws, level
     prob.iterations += its
-    hb = level / prob.sigma if math.isfinite(level) else None
-    return DualSearch(hb, tuple(Ws), its, time.perf_counter() - t0)
+    hb = best_level / prob.sigma if math.isfinite(best_level) else None
+    return DualSearch(hb, tuple(best_W), its, time.perf_counter() - t0)
 
 
-FirstOrderCQLF.dual_search = lambda self, h, start=None, max_iters=400, deadline=None: (  # type: ignore[attr-defined]
-    _dual_search(self, h, start, max_iters, deadline))
+FirstOrderCQLF.dual_search = lambda self, h, start=None, max_iters=None, deadline=None: (  # type: ignore[attr-defined]
+    _dual_search(self, h, start, max_iters or max(200, self.budget_iters // 6), deadline))

@@ -143,7 +143,7 @@ def verify_lmis(
     True
     >>> r = verify_lmis(gs, Fraction(6, 10), Fraction(0), Fraction(16, 100), P)
     >>> r.valid, r.reason
-    (False, 'DT P3: kappa P - A^T P A is not positive definite (leading-minors)')
+    (False, 'DT P3: kappa P - A^T P A is not positive definite (negative-direction)')
 
     Notes
     -----

@@ -1,0 +1,98 @@
+"""The exact positive-definiteness test at scale: fast integer paths against Sylvester."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import flint
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lmicons.exact import (
+    _congruence_dominance,
+    _dominant,
+    _integer_congruence,
+    _leading_minors_positive,
+    fmpq_matrix,
+    is_positive_definite,
+)
+
+
+def sylvester(X: list[list[Fraction]]) -> bool:
+    """Independent oracle: Gaussian elimination over Fractions, every pivot > 0."""
+    A = [row[:] for row in X]
+    n = len(A)
+    for k in range(n):
+        if A[k][k] <= 0:
+            return False
+        for i in range(k + 1, n):
+            f = A[i][k] / A[k][k]
+            for j in range(k, n):
+                A[i][j] -= f * A[k][j]
+    return True
+
+
+@st.composite
+def symmetric_near_singular(draw):
+    n = draw(st.integers(1, 7))
+    r = draw(st.integers(1, n))
+    B = [[draw(st.integers(-4, 4)) for _ in range(r)] for _ in range(n)]
+    shift = draw(st.sampled_from([Fraction(-1), Fraction(-1, 10**12), Fraction(0),
+                                  Fraction(1, 10**30), Fraction(1, 10**12), Fraction(1, 3)]))
+    X = [[sum(Fraction(B[i][k] * B[j][k]) for k in range(r)) + (shift if i == j else 0)
+          for j in range(n)] for i in range(n)]
+    return X
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(symmetric_near_singular())
+def test_pd_test_agrees_with_sylvester(X):
+    """Rank-deficient Gram matrices shifted by -1 ... 1/3 (many singular or within 1e-30
+    of singular): the fast test never says PD for a non-PD matrix, and agrees exactly."""
+    r = is_positive_definite(fmpq_matrix(X))
+    assert r.positive_definite == sylvester(X), (r, X)
+    num, _ = fmpq_matrix(X).numer_denom()
+    assert _leading_minors_positive(num) == sylvester(X)
+
+
+def hilbert(n: int) -> list[list[Fraction]]:
+    return [[Fraction(1, i + j + 1) for j in range(n)] for i in range(n)]
+
+
+def test_refined_congruence_proves_ill_conditioned_matrices():
+    """Hilbert matrices (cond 1e13 at n = 10): a coarse (8-bit) congruence is not
+    dominant, its refinement is; shifted just below singular they are rejected."""
+    H = hilbert(10)
+    Hm = fmpq_matrix(H)
+    num, _ = Hm.numer_denom()
+    Xf = np.array([[float(v) for v in row] for row in H])
+    U, exps = _integer_congruence(Xf, bits=8)
+    assert not _dominant(U.transpose() * num * U, exps)      # the first stage fails
+    assert _congruence_dominance(num, Xf, bits=8)             # the refinement succeeds
+    assert _congruence_dominance(num, Xf)
+    r = is_positive_definite(Hm)
+    assert r.positive_definite and r.method == "congruence+gershgorin"
+    lam = float(np.linalg.eigvalsh(Xf)[0])           # ~1.1e-13
+    below = [[H[i][j] - (Fraction(lam * 1.5) if i == j else 0) for j in range(10)]
+             for i in range(10)]
+    assert not sylvester(below)
+    assert not is_positive_definite(fmpq_matrix(below)).positive_definite
+
+
+def test_fast_path_at_size():
+    """n = 80 random rational PD matrix and the same minus its smallest eigenvalue (+-):
+    decided by the fast paths, not by LU, and right (LU agrees)."""
+    rng = np.random.default_rng(3)
+    B = rng.integers(-5, 6, size=(80, 80))
+    G = flint.fmpz_mat(80, 80, [int(v) for v in (B @ B.T).ravel()])
+    X = flint.fmpq_mat(G) / 7
+    r = is_positive_definite(X)
+    assert r.positive_definite and r.method == "congruence+gershgorin"
+    lam = float(np.linalg.eigvalsh((B @ B.T) / 7.0)[0])
+    q = Fraction(lam) * 2
+    shifted = X - flint.fmpq_mat(80, 80, [flint.fmpq(q.numerator, q.denominator) if i == j
+                                          else 0 for i in range(80) for j in range(80)])
+    r2 = is_positive_definite(shifted)
+    assert not r2.positive_definite and r2.method == "negative-direction"
+    assert not _leading_minors_positive(shifted.numer_denom()[0])
