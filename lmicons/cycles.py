@@ -350,9 +350,11 @@ def check_cycle(gs: GraphSet, h: object, cycle: Iterable[Any], *, prec: int = 12
 
     Notes
     -----
-    DT-only cycles: ``k = n - 1`` rational matrix products, an exact characteristic
-    polynomial and an O(k^2) Schur-Cohn recursion; the rationals grow with the cycle
-    length. With CT flows: one ball matrix exponential per distinct step, ``k^3`` ball
+    DT-only cycles: first ``k = n - 1`` ball matrix products and arb's eigenvalue
+    enclosures (a ball strictly outside the unit disk proves growth; fast); otherwise
+    ``k = n - 1`` rational matrix products, an exact characteristic polynomial and an
+    O(k^2) Schur-Cohn recursion (the rationals grow with the cycle length; roots on the
+    unit circle count as not converging). With CT flows: one ball matrix exponential per distinct step, ``k^3`` ball
     products, arb's isolating eigenvalue enclosures (Rump / van der Hoeven-Mourrain).
     """
     t0 = time.perf_counter()
@@ -377,6 +379,15 @@ def check_cycle(gs: GraphSet, h: object, cycle: Iterable[Any], *, prec: int = 12
                               f"converges", 0.0, rho, "arb root enclosure",
                               time.perf_counter() - t0)
     if all(s[0] == "DT" for s in steps):
+        # growth is usually proved fast in ball arithmetic (the exact characteristic
+        # polynomial of a long product has huge coefficients); the exact Schur-Cohn test
+        # decides the rest, including roots on the unit circle
+        with flint.ctx.workprec(max(prec, 192)):
+            lo, method = _prove_growth(_ball_transition(gs, hq, steps), k)
+        if lo is not None:
+            return CycleCheck(True, f"rho(T) > 1 in ball arithmetic (rho(T) ~ {rho:.10g}, "
+                              f"rigorous lower bound {_lower_float(lo):.10g})",
+                              _lower_float(lo), rho, method, time.perf_counter() - t0)
         T = _exact_dt_transition(gs, hq, steps)
         p = charpoly(T)
         if is_schur_stable(p):

@@ -751,15 +751,18 @@ def is_schur_stable(p: flint.fmpq_poly | Sequence[Fraction]) -> bool:
         c.pop()
     if not c:
         raise ArgumentError("the zero polynomial has no roots to test")
-    c = _primitive(c)
-    while len(c) > 1:
-        a0, ad = c[0], c[-1]
+    ints = [int(v) for v in _primitive(c)]    # Python integers: no Fraction overhead
+    while len(ints) > 1:
+        a0, ad = ints[0], ints[-1]
         if abs(a0) >= abs(ad):
             return False
-        rev = c[::-1]
-        t = [ad * c[i] - a0 * rev[i] for i in range(len(c))]
-        # t[0] == 0: divide by z
-        c = _primitive(t[1:])
+        d = len(ints) - 1
+        # (ad p - a0 p*) / z: its constant term is zero
+        t = [ad * ints[i] - a0 * ints[d - i] for i in range(1, d + 1)]
+        g = 0
+        for v in t:
+            g = math.gcd(g, v)
+        ints = [v // g for v in t] if g > 1 else t
     return True
 
 

@@ -120,6 +120,7 @@ def find_growing_product(
     max_level: int = 20000,
     max_candidates: int = 10,
     accept: Callable[[list[tuple[int, ...]], list[float]], bool] | None = None,
+    deadline: float | None = None,
 ) -> GrowthSearch:
     """Search products of ``matrices`` for one with spectral radius ``>= target``.
 
@@ -144,6 +145,9 @@ def find_growing_product(
     accept : callable, optional
         Called with each level's reaching products (best first) and their radii; returning
         True stops the search (e.g. after one was checked rigorously).
+    deadline : float, optional
+        A ``time.perf_counter()`` value: no level is started after it (the search is then
+        not exhaustive).
 
     Returns
     -------
@@ -252,6 +256,9 @@ def find_growing_product(
             exhaustive = False
         if len(prods) == 0:
             break
+        if deadline is not None and time.perf_counter() > deadline and length < int(max_length):
+            exhaustive = False  # the work budget ran out
+            break
     exhaustive = exhaustive and not stopped
     upper: float | None = None
     if exhaustive:
@@ -337,6 +344,7 @@ def find_counterexample(
     norm: Any = "auto",
     max_level: int = 20000,
     max_checks: int = 20,
+    deadline: float | None = None,
 ) -> FalsifyResult:
     """Search for a switching cycle that does not converge at ``h``, and check it.
 
@@ -362,6 +370,9 @@ def find_counterexample(
         Products kept per length (beyond it the search is not exhaustive).
     max_checks : int
         Rigorous checks allowed in total (each candidate is one).
+    deadline : float, optional
+        A ``time.perf_counter()`` value after which no further cycle length is searched
+        (the search is then reported as not exhaustive).
 
     Returns
     -------
@@ -455,7 +466,7 @@ def find_counterexample(
     search = None
     if mats and not early:
         search = find_growing_product(mats, max_length=max_length, norm_P=P,
-                                      max_level=max_level, accept=accept)
+                                      max_level=max_level, accept=accept, deadline=deadline)
     seconds = time.perf_counter() - t0
     common: dict[str, Any] = dict(
         graph_set=gs.name, h=float(hq), h_exact=hq, max_length=int(max_length), taus=tq,
@@ -543,10 +554,12 @@ def smallest_falsified_h(
     *,
     rtol: float = 1e-3,
     max_searches: int = 12,
+    budget: float | None = None,
+    progress: Callable[[FalsifyResult, Counterexample | None], None] | None = None,
     **search_options: Any,
 ) -> tuple[Counterexample | None, list[FalsifyResult]]:
-    """Bisect on ``h`` with :func:`find_counterexample`: the smallest ``h`` in ``(lo, hi]``
-    at which a checked counterexample was found.
+    """The smallest ``h`` in ``(lo, hi]`` at which a checked counterexample was found,
+    searched from the top down with :func:`find_counterexample` (anytime).
 
     Parameters
     ----------
@@ -554,12 +567,17 @@ def smallest_falsified_h(
     lo : rational-like
         Below it no search is made (e.g. the certified ``h_lo``, where none can exist).
     hi : rational-like
-        First ``h`` searched (e.g. a rational just above ``h_nec``, where a single DT mode
+        First ``h`` checked (e.g. a rational just above ``h_nec``, where a single DT mode
         diverges).
     rtol : float
         Stop when the unsearched gap ``(h_fals - h_searched) / h_fals`` is below it.
     max_searches : int
         Searches allowed.
+    budget : float, optional
+        Seconds of work allowed; the search running when it ends stops at its next cycle
+        length, and the best checked counterexample so far is returned (anytime).
+    progress : callable, optional
+        Called after every search with its result and the best counterexample so far.
     **search_options
         Passed to :func:`find_counterexample` (``max_length``, ``taus``, ``norm``, ...).
         With default ``taus`` the CT durations follow each searched ``h`` and stay fixed
@@ -583,9 +601,14 @@ def smallest_falsified_h(
     -----
     After each found cycle its own crossing ``rho(T(h)) = 1`` is located by floating-point
     bisection along ``h`` (cheap: one ``k x k`` product per step), rounded up to a short
-    rational and re-checked rigorously (with small upward steps if needed); the next search
-    is made halfway between the highest ``h`` searched without success and that crossing.
+    rational and re-checked rigorously (with small upward steps if needed). Searches that
+    find a cycle are cheap and those that find none are exhaustive (expensive), so the
+    next search is made a quarter of the way down from the best ``h_fals`` toward the
+    highest ``h`` searched without success, and halfway once a search has failed
+    (bisection). Every counterexample returned is checked, whatever the budget.
     """
+    t_start = time.perf_counter()
+    deadline = None if budget is None else t_start + float(budget)
     loq, hiq = to_level(lo, "lo"), to_level(hi, "hi")
     if loq >= hiq:
         raise ArgumentError(f"lo = {float(loq):.10g} must be below hi = {float(hiq):.10g}")
@@ -602,25 +625,39 @@ def smallest_falsified_h(
             best = Counterexample(gs, hiq, (("DT", g),), c)
             break
     searched_lo = loq
+    failed = False
     h = hiq if best is None else None
     for _ in range(int(max_searches) + 1):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
         if h is None:
             top = best.h if best is not None else hiq
             if top <= searched_lo or (top - searched_lo) <= rtol * top:
                 break
-            h = round_up(float(searched_lo + top) / 2, 12)
+            frac = 0.5 if failed else 0.25
+            h = round_up(float(top - (top - searched_lo) * Fraction(frac)), 12)
             if not searched_lo < h < top:
                 break
         if len(runs) >= int(max_searches):
             break
-        r = find_counterexample(gs, h, **search_options)
+        r = find_counterexample(gs, h, deadline=deadline, **search_options)
         runs.append(r)
         if r.counterexample is not None:
             cex = _refine(gs, r.counterexample, searched_lo)
             if best is None or cex.h < best.h:
                 best = cex
-        else:
+        elif r.exhaustive or r.growth_upper is not None:
             searched_lo = max(searched_lo, h)
+            failed = True
+        else:
+            failed = True   # stopped by the budget or truncated: nothing learned below
+            if deadline is not None and time.perf_counter() > deadline:
+                if progress is not None:
+                    progress(r, best)
+                break
+            searched_lo = max(searched_lo, h)
+        if progress is not None:
+            progress(r, best)
         h = None
     return best, runs
 

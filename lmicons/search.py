@@ -925,13 +925,18 @@ def max_certified_h(
         v = (falsify_options or {}).get(key)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
             raise ArgumentError(f"falsify_options[{key!r}] must be an integer >= 1, got {v!r}")
+    bud = (falsify_options or {}).get("budget")
+    if bud is not None and (isinstance(bud, bool) or not isinstance(bud, (int, float))
+                            or not bud > 0):
+        raise ArgumentError(f"falsify_options['budget'] must be a positive number of seconds "
+                            f"or None, got {bud!r}")
     b = analytic_bounds(gs)
     steps: list[SearchStep] = []
 
     def finish(r: MaxHResult) -> MaxHResult:
         if not falsify:
             return r
-        return _with_falsification(gs, r, t0, dict(falsify_options or {}), nec_up)
+        return _with_falsification(gs, r, t0, dict(falsify_options or {}), nec_up, progress)
 
     nod = spanning_tree_disproof(gs)
     if nod is not None:
@@ -1007,10 +1012,19 @@ def max_certified_h(
                              h_hi_proved_basis=proved_basis, no_cqlf_check=no_cqlf))
 
 
+# The counterexample search after the CQLF bracket gets a work budget tied to the rest:
+# at most _FALSIFY_SHARE times the seconds the CQLF search took, but at least
+# _FALSIFY_MIN_SECONDS (falsify_options["budget"] overrides it; None: no budget).
+_FALSIFY_SHARE = 1.0
+_FALSIFY_MIN_SECONDS = 0.1
+
+
 def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
-                        options: dict[str, Any], nec_up: float) -> MaxHResult:
+                        options: dict[str, Any], nec_up: float,
+                        progress: Progress | None = None) -> MaxHResult:
     """Add ``h_fals`` (a checked counterexample) to a max-h result; ``nec_up`` is the
-    proved upper bound of ``h_nec`` (a single DT mode fails there)."""
+    proved upper bound of ``h_nec`` (a single DT mode fails there). The search is anytime:
+    when its budget ends the best checked ``h_fals`` so far is kept."""
     t1 = time.perf_counter()
     top = nec_up
     if not (math.isfinite(top) and top > 0):
@@ -1022,12 +1036,30 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
     options.setdefault("max_length", 16)
     if "norm" not in options and r.certificate is not None:
         options["norm"] = r.certificate.P_orthonormal()
-    cex, runs = smallest_falsified_h(gs, lo, hi, **options)
+    if "budget" not in options:
+        options["budget"] = max(_FALSIFY_MIN_SECONDS, _FALSIFY_SHARE * r.seconds)
+    budget = options["budget"]
+    count = [len(r.trace)]
+
+    def report(run: Any, best: Any) -> None:
+        if progress is None:
+            return
+        count[0] += 1
+        top = float_above(best.h) if best is not None else float(hi)
+        progress(SearchStep(count[0], "falsify", run.h, run.verdict.name.lower(), None, None,
+                            r.h_lo, top, run.seconds,
+                            f"[h_fals] {run.products} cycles examined; best checked h_fals "
+                            f"{top:.10g}"))
+
+    cex, runs = smallest_falsified_h(gs, lo, hi, progress=report, **options)
     secs = time.perf_counter() - t1
+    out_of_budget = budget is not None and secs >= float(budget)
     products = sum(x.products for x in runs)
+    budget_note = (f"; the counterexample search stopped at its budget of {float(budget):.2g} s "
+                   "(the best checked h_fals so far is reported)" if out_of_budget else "")
     if cex is None:
         note = (f"; no counterexample found below h_nec ({len(runs)} searches, "
-                f"{products} cycles examined)")
+                f"{products} cycles examined)") + budget_note
         return replace(r, reason=r.reason + note, falsify_searches=len(runs),
                        falsify_products=products, falsify_seconds=secs,
                        seconds=time.perf_counter() - t0)
@@ -1036,7 +1068,7 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
     lo_text = decimal_str(r.certificate.h if r.certificate is not None else r.h_lo, up=False)
     note = (f"; h_fals = {decimal_str(cex.h, up=True)}: the cycle {cycle_str(cex.cycle)} does "
             f"not converge there ({cex.evidence.method}), so the true limit lies in "
-            f"[{lo_text}, {decimal_str(cex.h, up=True)}] (relative width {gap:.1e})")
+            f"[{lo_text}, {decimal_str(cex.h, up=True)}] (relative width {gap:.1e})") + budget_note
     return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=cex,
                    falsify_searches=len(runs), falsify_products=products,
                    falsify_seconds=secs, seconds=time.perf_counter() - t0)
