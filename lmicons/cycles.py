@@ -354,8 +354,9 @@ def check_cycle(gs: GraphSet, h: object, cycle: Iterable[Any], *, prec: int = 12
     enclosures (a ball strictly outside the unit disk proves growth; fast); otherwise
     ``k = n - 1`` rational matrix products, an exact characteristic polynomial and an
     O(k^2) Schur-Cohn recursion (the rationals grow with the cycle length; roots on the
-    unit circle count as not converging). With CT flows: one ball matrix exponential per distinct step, ``k^3`` ball
-    products, arb's isolating eigenvalue enclosures (Rump / van der Hoeven-Mourrain).
+    unit circle count as not converging). With CT flows: one ball matrix exponential
+    per distinct step, ``k^3`` ball products, arb's isolating eigenvalue enclosures
+    (Rump / van der Hoeven-Mourrain).
     """
     t0 = time.perf_counter()
     hq = _to_level(h, "h")

@@ -104,7 +104,7 @@ def make_cqlf_problem(lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
 
 def default_budget(n: int) -> int:
     """Primal iterations a whole search may spend on ``n`` agents (the dual search gets a
-    third of it on top): 6000 up to n = 100, then ``6000 (100 / n)^0.85`` (2350 at
+    third of it on top): 6000 up to n = 100, then ``6000 (100 / n)^0.85`` (2358 at
     n = 300), so that the search stays within about a minute at n = 100 and five minutes
     at n = 300 on 2 cores (one iteration costs ``O(m n^3)``: about 5 ms at n = 100 and
     80 ms at n = 300 for m = 3).
@@ -112,7 +112,7 @@ def default_budget(n: int) -> int:
     Examples
     --------
     >>> default_budget(50), default_budget(300)
-    (6000, 2350)
+    (6000, 2358)
     """
     return int(6000 * min(1.0, (100.0 / n) ** 0.85))
 
@@ -426,7 +426,7 @@ class FirstOrderCQLF:
         eye = np.eye(k)
         Xs = [b.forward(P0) for b in blocks]
         size = max(float(np.linalg.norm(X, 2)) for X in Xs)
-        ndim = max(3, len(blocks) * k)
+        max(3, len(blocks) * k)
         lo0 = min(float(np.linalg.eigvalsh(X)[0]) for X in Xs)
         mu = min(max(0.02 * max(abs(lo0), 1e-2 * size), 1e-9 * size), 0.05 * size)
         lip = size / mu if self._lip is None or self._mu is None else self._lip * self._mu / mu
@@ -687,3 +687,4 @@ def _dual_search(prob: FirstOrderCQLF, h: float, start: Sequence[np.ndarray] | N
 
 FirstOrderCQLF.dual_search = lambda self, h, start=None, max_iters=None, deadline=None: (  # type: ignore[attr-defined]
     _dual_search(self, h, start, max_iters or max(200, self.budget_iters // 6), deadline))
+

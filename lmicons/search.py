@@ -729,7 +729,8 @@ class _Engine:
                 hist.append(level)
                 if len(hist) >= 3 and self.budget():
                     d1, d2 = hist[-2] - hist[-3], hist[-1] - hist[-2]
-                    if d1 > 0 and 0 < d2 < d1:
+                    # (not once the steps are within ~100 rtol: Dinkelbach is superlinear there)
+                    if d1 > 0 and 0 < d2 < d1 and d2 > 100 * rtol * self._scale(level):
                         r = d2 / d1
                         guess = min(hist[-1] + d2 * r / (1 - r),
                                     self.hi - 0.5 * rtol * self._scale(self.hi))
@@ -740,7 +741,9 @@ class _Engine:
                                 level, P = own, newP
                                 hist.append(level)
             best = self.best
-            if best is None or self.close() or level < best.theta - 0.25 * rtol * self._scale(
+            # a chain that stalled clearly below the best level gives way to the next start
+            # (a few rtol: the bracket solve's own P may sit a hair above the chain's end)
+            if best is None or self.close() or level < best.theta - 4 * rtol * self._scale(
                     best.theta):
                 continue  # this chain stalled below the best level: next start
             return  # the chain stalled at the top, after a solve just above it
@@ -1016,7 +1019,7 @@ def max_certified_h(
 # at most _FALSIFY_SHARE times the seconds the CQLF search took, but at least
 # _FALSIFY_MIN_SECONDS (falsify_options["budget"] overrides it; None: no budget).
 _FALSIFY_SHARE = 1.0
-_FALSIFY_MIN_SECONDS = 0.1
+_FALSIFY_MIN_SECONDS = 1.0
 
 
 def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
@@ -1039,17 +1042,17 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
     if "budget" not in options:
         options["budget"] = max(_FALSIFY_MIN_SECONDS, _FALSIFY_SHARE * r.seconds)
     budget = options["budget"]
-    count = [len(r.trace)]
+    fsteps: list[SearchStep] = []
 
     def report(run: Any, best: Any) -> None:
-        if progress is None:
-            return
-        count[0] += 1
         top = float_above(best.h) if best is not None else float(hi)
-        progress(SearchStep(count[0], "falsify", run.h, run.verdict.name.lower(), None, None,
-                            r.h_lo, top, run.seconds,
-                            f"[h_fals] {run.products} cycles examined; best checked h_fals "
-                            f"{top:.10g}"))
+        step = SearchStep(len(r.trace) + len(fsteps) + 1, "falsify", run.h,
+                          run.verdict.name.lower(), None, None, r.h_lo, top, run.seconds,
+                          f"[h_fals] {run.products} cycles examined; best checked h_fals "
+                          f"{top:.10g}")
+        fsteps.append(step)
+        if progress is not None:
+            progress(step)
 
     cex, runs = smallest_falsified_h(gs, lo, hi, progress=report, **options)
     secs = time.perf_counter() - t1
@@ -1061,6 +1064,7 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
         note = (f"; no counterexample found below h_nec ({len(runs)} searches, "
                 f"{products} cycles examined)") + budget_note
         return replace(r, reason=r.reason + note, falsify_searches=len(runs),
+                       trace=r.trace + tuple(fsteps),
                        falsify_products=products, falsify_seconds=secs,
                        seconds=time.perf_counter() - t0)
     h_fals = float_above(cex.h)
@@ -1070,6 +1074,7 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
             f"not converge there ({cex.evidence.method}), so the true limit lies in "
             f"[{lo_text}, {decimal_str(cex.h, up=True)}] (relative width {gap:.1e})") + budget_note
     return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=cex,
+                   trace=r.trace + tuple(fsteps),
                    falsify_searches=len(runs), falsify_products=products,
                    falsify_seconds=secs, seconds=time.perf_counter() - t0)
 
