@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
+from threadpoolctl import threadpool_limits
 
 from .lmi import SolveOutcome, _sym, ct_block, dt_block, lyapunov_terms
 
@@ -103,8 +104,8 @@ def make_cqlf_problem(lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
 
 
 def default_budget(n: int) -> int:
-    """Primal iterations a whole search may spend on ``n`` agents (the dual search gets a
-    third of it on top): 6000 up to n = 100, then ``6000 (100 / n)^0.85`` (2358 at
+    """Primal iterations a whole search may spend on ``n`` agents (the dual searches get
+    half of it on top): 6000 up to n = 100, then ``6000 (100 / n)^0.85`` (2358 at
     n = 300), so that the search stays within about a minute at n = 100 and five minutes
     at n = 300 on 2 cores (one iteration costs ``O(m n^3)``: about 5 ms at n = 100 and
     80 ms at n = 300 for m = 3).
@@ -242,9 +243,14 @@ class FirstOrderCQLF:
         Include the CT / DT blocks.
     max_iters : int
         Iterations per :meth:`solve` (a solve stops earlier when it has a decision).
-    budget_iters : int
-        Iterations over the life of the object (all solves and dual searches): the whole
-        search's work cap. A solve past it returns ``"solver_error"`` (no information).
+    budget_iters : int, optional
+        Primal iterations over the life of the object: the whole search's work cap
+        (default :func:`default_budget`). A solve past it returns ``"solver_error"`` (no
+        information). The dual searches get half of it on top (a third at most each).
+    threads : int
+        BLAS threads during the iterations (threadpoolctl). Default 1: on a shared 2-core
+        machine two OpenBLAS threads per process made eigendecompositions 5-50x slower
+        (spinning threads under load), one thread was never more than 1.5x slower idle.
 
     Examples
     --------
@@ -272,7 +278,8 @@ class FirstOrderCQLF:
     min_step = 0.05
 
     def __init__(self, lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
-                 max_iters: int = 400, budget_iters: int | None = None) -> None:
+                 max_iters: int = 400, budget_iters: int | None = None,
+                 threads: int = 1) -> None:
         if not (ct or dt):
             raise ValueError("a CQLF problem needs CT or DT blocks")
         lbars = [np.asarray(L, dtype=float) for L in lbars]
@@ -283,7 +290,9 @@ class FirstOrderCQLF:
         if budget_iters is None:
             budget_iters = default_budget(self.k + 1)
         self.max_iters, self.budget_iters = int(max_iters), int(budget_iters)
+        self.threads = int(threads)
         self.iterations = 0
+        self.dual_iterations = 0
         self.solves = 0
         self.last = _Run()
         self._P: np.ndarray | None = None      # warm start
@@ -291,6 +300,11 @@ class FirstOrderCQLF:
         self._lip: float | None = None
         self._mu: float | None = None
         self.last_duals: tuple[np.ndarray, ...] | None = None
+
+    def describe_last(self) -> str:
+        """One line on the last solve, for the search trace."""
+        return (f"first-order: {self.last.iterations} iterations (total {self.iterations}), "
+                f"mu {self.last.mu:.2g}")
 
     # -- levels (the same scaling as CQLFProblem)
     def _levels(self, h: float | None, rho: float, kappa: float) -> dict[str, float]:
@@ -401,7 +415,8 @@ class FirstOrderCQLF:
         start = center if center is not None else self._P
         P = np.eye(k) if start is None else _sym(np.asarray(start, dtype=float))
         P = P * (k / np.trace(P))
-        res = self._ascend(blocks, P, cap, target)
+        with threadpool_limits(limits=self.threads, user_api="blas"):
+            res = self._ascend(blocks, P, cap, target)
         self.iterations += res.iterations
         res.seconds = time.perf_counter() - t0
         self.last = res
@@ -680,11 +695,19 @@ def _dual_search(prob: FirstOrderCQLF, h: float, start: Sequence[np.ndarray] | N
         if not level < best_level * (1 - 1e-6):
             break
         best_W, best_level = Ws, level
-    prob.iterations += its
+    prob.dual_iterations += its
     hb = best_level / prob.sigma if math.isfinite(best_level) else None
     return DualSearch(hb, tuple(best_W), its, time.perf_counter() - t0)
 
 
 FirstOrderCQLF.dual_search = lambda self, h, start=None, max_iters=None, deadline=None: (  # type: ignore[attr-defined]
-    _dual_search(self, h, start, max_iters or max(200, self.budget_iters // 6), deadline))
+    _dual_search_limited(self, h, start, max_iters or max(100, min(
+        self.budget_iters // 3, self.budget_iters // 2 - self.dual_iterations)), deadline))
+
+
+def _dual_search_limited(prob: FirstOrderCQLF, h: float, start: Sequence[np.ndarray] | None,
+                         max_iters: int, deadline: float | None) -> DualSearch:
+    with threadpool_limits(limits=prob.threads, user_api="blas"):
+        return _dual_search(prob, h, start, max_iters, deadline)
+
 

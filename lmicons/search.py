@@ -633,11 +633,15 @@ class _Engine:
         note = "no information at this step"
         if coarse:
             note = "coarse tolerance; " + note
+        extra = getattr(self.fam.problem, "describe_last", None)
+        if extra is not None:
+            note = f"{note}; {extra()}"
         if out.accurate:
             assert out.P is not None and out.margin is not None
             own = self.fam.value(out.P)
             label = getattr(self.fam.problem, "label", "SDP (Clarabel, cvxpy)")
-            note = self._admit(own, Candidate(label, out.P))
+            note = self._admit(own, Candidate(label, out.P)) + (
+                f"; {extra()}" if extra is not None else "")
             # a first-order solver's negative margin is no claim of infeasibility
             claims = getattr(self.fam.problem, "claims_infeasibility", True)
             bound = None if coarse or not claims else self.fam.upper_bound(out, theta)
@@ -829,12 +833,12 @@ def _prove_upper_first_order(gs: GraphSet, eng: _Engine, rtol: float, h_lo: floa
     ``Z_s >= 0`` minimising ``h_D(Z)``, see :meth:`lmicons.firstorder.FirstOrderCQLF.dual_search`)
     aimed just inside the target bracket, then proved exactly by :func:`prove_no_cqlf`."""
     prob = eng.fam.problem
-    best: float | None = None
     last: CheckResult | None = None
     start = prob.last_duals
-    for f in (0.8, 3.0, 20.0):
-        target = h_lo / (1 - min(f * rtol, 0.5))
-        if target >= eng.fam.limit or (best is not None and best <= target):
+    found: list[tuple[float, tuple[np.ndarray, ...]]] = []
+    targets = [h_lo / (1 - min(f * rtol, 0.5)) for f in (0.8, 2.0, 4.0, 8.0, 20.0)]
+    for i, target in enumerate(targets):
+        if target >= eng.fam.limit:
             break
         d = prob.dual_search(target, start=start)
         start = d.duals
@@ -843,12 +847,17 @@ def _prove_upper_first_order(gs: GraphSet, eng: _Engine, rtol: float, h_lo: floa
                 f"{d.h_bound if d.h_bound is not None else float('nan'):.10g} "
                 f"({d.iterations} iterations)")
         eng.log("dual", target, "proposal" if ok else "no-bound", None, None, d.seconds, note)
-        if not ok:
-            continue
-        assert d.h_bound is not None
-        H, res = prove_no_cqlf(gs, d.h_bound, d.duals, rtol)
+        if ok:
+            assert d.h_bound is not None
+            found.append((d.h_bound, d.duals))
+            nxt = targets[i + 1] if i + 1 < len(targets) else math.inf
+            if d.h_bound <= nxt:
+                break  # as good as the next target would be: prove it
+    best: float | None = None
+    for bound, duals in sorted(found, key=lambda x: x[0])[:2]:
+        H, res = prove_no_cqlf(gs, bound, duals, rtol)
         last = res
-        eng.log("dual-check", float(H) if H is not None else d.h_bound,
+        eng.log("dual-check", float(H) if H is not None else bound,
                 "valid" if H is not None else "invalid", None, None, res.seconds if res else 0.0,
                 res.reason if res is not None else "")
         if H is not None:
