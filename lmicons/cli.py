@@ -116,7 +116,8 @@ def _cmd_max_h(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     try:
         r = max_certified_h(_graphs(args.graphs), rtol=args.rtol, max_solves=args.max_solves,
                             progress=prog, falsify=not args.no_falsify,
-                            falsify_options={"max_length": args.max_length})
+                            falsify_options={"max_length": args.max_length},
+                            solver=args.solver)
     finally:
         prog.done()
     _emit(args, r, out)
@@ -303,6 +304,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="longest switching cycle searched for h_fals (16)")
     sp.add_argument("--save-counterexample", metavar="F",
                     help="write the counterexample at h_fals to F (JSON)")
+    sp.add_argument("--solver", choices=("auto", "clarabel", "first-order"), default="auto",
+                    help="SDP seam: Clarabel below 36 agents, first order from there on "
+                         "(auto), or forced")
     common(sp)
     sp.set_defaults(func=_cmd_max_h)
 

@@ -105,17 +105,17 @@ def make_cqlf_problem(lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
 
 def default_budget(n: int) -> int:
     """Primal iterations a whole search may spend on ``n`` agents (the dual searches get
-    half of it on top): 6000 up to n = 100, then ``6000 (100 / n)^0.85`` (2358 at
-    n = 300), so that the search stays within about a minute at n = 100 and five minutes
-    at n = 300 on 2 cores (one iteration costs ``O(m n^3)``: about 5 ms at n = 100 and
-    80 ms at n = 300 for m = 3).
+    half of it on top): ``6000 (100 / n)^0.85``, between 1000 and 20000, i.e. about the
+    same time at every size (one iteration costs ``O(m n^3)``: about 5 ms at n = 100 and
+    80 ms at n = 300 for m = 3 on one core), well within a minute at n = 100 and five
+    minutes at n = 300.
 
     Examples
     --------
-    >>> default_budget(50), default_budget(300)
-    (6000, 2358)
+    >>> default_budget(50), default_budget(100), default_budget(300)
+    (10815, 6000, 2358)
     """
-    return int(6000 * min(1.0, (100.0 / n) ** 0.85))
+    return int(min(20000, max(1000, 6000 * (100.0 / n) ** 0.85)))
 
 
 # ---------------------------------------------------------------------------- linear algebra

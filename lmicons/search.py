@@ -728,7 +728,7 @@ class _Engine:
                 # steps far too small to reach the upper end (e.g. a Jordan block: the
                 # supremum is not attained and P degenerates): stop after three of them
                 crawl = crawl + 1 if step < 0.02 * (self.hi - level + step) else 0
-                if crawl >= 3:
+                if crawl >= 3 and not inexact:  # (a first-order search is budgeted instead)
                     return
                 hist.append(level)
                 if len(hist) >= 3 and self.budget():
@@ -836,23 +836,31 @@ def _prove_upper_first_order(gs: GraphSet, eng: _Engine, rtol: float, h_lo: floa
     last: CheckResult | None = None
     start = prob.last_duals
     found: list[tuple[float, tuple[np.ndarray, ...]]] = []
-    targets = [h_lo / (1 - min(f * rtol, 0.5)) for f in (0.8, 2.0, 4.0, 8.0, 20.0)]
-    for i, target in enumerate(targets):
+    # from a loose target down to a tight one: each success warm-starts the next, the
+    # first failure ends it (anytime: the tightest weights found are proved)
+    fracs = (20.0, 8.0, 4.0, 2.0, 0.8)
+    share = max(100, prob.budget_iters // (2 * len(fracs)))
+    for f in fracs:
+        target = h_lo / (1 - min(f * rtol, 0.5))
         if target >= eng.fam.limit:
-            break
-        d = prob.dual_search(target, start=start)
-        start = d.duals
+            continue
+        if found and found[-1][0] <= target:
+            continue  # already below this target
+        d = prob.dual_search(target, start=start, max_iters=share)
         ok = d.h_bound is not None and h_lo < d.h_bound < eng.fam.limit
         note = (f"first-order dual search at h = {target:.10g}: h_D = "
                 f"{d.h_bound if d.h_bound is not None else float('nan'):.10g} "
                 f"({d.iterations} iterations)")
         eng.log("dual", target, "proposal" if ok else "no-bound", None, None, d.seconds, note)
-        if ok:
-            assert d.h_bound is not None
-            found.append((d.h_bound, d.duals))
-            nxt = targets[i + 1] if i + 1 < len(targets) else math.inf
-            if d.h_bound <= nxt:
-                break  # as good as the next target would be: prove it
+        if not ok:
+            continue
+        assert d.h_bound is not None
+        if found and d.h_bound >= found[-1][0]:
+            break   # no progress toward the tighter target
+        found.append((d.h_bound, d.duals))
+        start = d.duals
+        if d.h_bound > target * (1 + 1e-9):
+            break   # the target was not reached: tighter ones will not be either
     best: float | None = None
     for bound, duals in sorted(found, key=lambda x: x[0])[:2]:
         H, res = prove_no_cqlf(gs, bound, duals, rtol)

@@ -49,6 +49,9 @@ EXAMPLES = (
     "two-leaders",
 )
 
+#: Built-in examples too large for the per-example loops of the tests (first-order solver).
+LARGE_EXAMPLES = ("relabelled-ring-100",)
+
 #: Small rational weights for random graphs.
 WEIGHTS = (Fraction(1), Fraction(2), Fraction(1, 2), Fraction(3, 2))
 

@@ -9,7 +9,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import EXAMPLES, undirected_h_star
+from conftest import EXAMPLES, LARGE_EXAMPLES, undirected_h_star
 
 import lmicons
 from lmicons.cli import main
@@ -217,7 +217,7 @@ def test_examples_lists_every_builtin():
         assert name in out
     code, rows, _ = run_json("examples")
     assert code == 0
-    assert sorted(r["name"] for r in rows) == sorted(EXAMPLES)
+    assert sorted(r["name"] for r in rows) == sorted(EXAMPLES + LARGE_EXAMPLES)
     by_name = {r["name"]: r for r in rows}
     assert by_name["paper-example-2"]["agents"] == 6
     assert by_name["paper-example-2"]["graphs"] == 3

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from conftest import (
     EXAMPLES,
+    LARGE_EXAMPLES,
     graph_set_specs,
     has_spanning_tree_oracle,
     laplacian_exact,
@@ -408,7 +409,7 @@ def test_laplacians_match_independent_construction(spec):
 # ---------------------------------------------------------------------------- examples
 def test_example_names_lists_all_builtins():
     """example_names() lists exactly the documented built-in examples."""
-    assert sorted(lmicons.example_names()) == sorted(EXAMPLES)
+    assert sorted(lmicons.example_names()) == sorted(EXAMPLES + LARGE_EXAMPLES)
 
 
 @pytest.mark.parametrize("name", EXAMPLES)
