@@ -22,6 +22,9 @@ Usage::
     python benchmarks/bench_max_h.py --quick         # n = 10 only, a smoke run
     python benchmarks/bench_max_h.py --only directed:30:5 --only undirected:100:3
 
+Each row also times ``max_certified_h`` as users run it (falsification on: ``h_fals`` with
+its work budget, see lmicons.search), as "with h_fals s" and "ratio, h_fals on".
+
 Results are written to benchmarks/results/max_h.json and printed as a markdown table.
 """
 
@@ -29,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 import warnings
@@ -156,7 +160,14 @@ def main() -> None:
         r = lmicons.max_certified_h(gs, rtol=RTOL, falsify=False)  # the CQLF search only
         ours = time.perf_counter() - t0
         assert r.certificate is not None and r.certificate.check().valid
+        # as users run it: falsification on (h_fals, with its work budget)
+        t0 = time.perf_counter()
+        rf = lmicons.max_certified_h(gs, rtol=RTOL)
+        with_fals = time.perf_counter() - t0
         row = {"family": family, "n": n, "m": m, "seed": args.seed,
+               "seconds_falsify_on": with_fals, "h_fals": rf.h_fals,
+               "falsify_searches": rf.falsify_searches,
+               "load_average": os.getloadavg()[0],
                "h_nec": r.h_nec, "h_lo": r.h_lo, "h_hi": r.h_hi, "h_hi_basis": r.h_hi_basis,
                "h_hi_proved": r.h_hi_proved, "h_hi_proved_basis": r.h_hi_proved_basis,
                "gap": r.gap, "solves": r.sdp_solves, "seconds": ours,
@@ -167,6 +178,7 @@ def main() -> None:
                        base_seconds=base["seconds"], base_statuses=base["statuses"],
                        base_complete=base["complete"],
                        time_ratio=base["seconds"] / ours,
+                       time_ratio_falsify_on=base["seconds"] / with_fals,
                        h_rel_diff=(r.h_lo - base["h_lo"]) / r.h_lo)
         else:
             row.update(baseline="not run: one naive solve at n = 100 ran over 10 minutes and "
@@ -195,9 +207,10 @@ def save(out: Path, rows: list[dict], merge: bool) -> list[dict]:
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| family | n | m | h_lo / h_nec | gap | proved gap | lmicons solves | lmicons s | "
-             "baseline solves | baseline s | time ratio | baseline h error |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| family | n | m | seed | h_lo / h_nec | gap | proved gap | lmicons solves "
+             "| lmicons s | with h_fals s | baseline solves | baseline s | time ratio "
+             "| ratio, h_fals on | baseline h error | load |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "base_solves" in r:
             cut = "" if r["base_complete"] else ">= "
@@ -207,9 +220,15 @@ def table(rows: list[dict]) -> str:
         else:
             bs, bt, ratio, diff = "not run", "(see note)", "n/a", "n/a"
         proved = (r["h_hi_proved"] - r["h_lo"]) / r["h_hi_proved"]
-        lines.append(f"| {r['family']} | {r['n']} | {r['m']} | {r['h_lo'] / r['h_nec']:.6f} | "
+        wf = r.get("seconds_falsify_on")
+        wf_s = f"{wf:.2f}" if wf is not None else "-"
+        rf = (f"{r['time_ratio_falsify_on']:.1f}x" if "time_ratio_falsify_on" in r and
+              r.get("base_complete", True) else "n/a")
+        load = f"{r['load_average']:.1f}" if "load_average" in r else "-"
+        lines.append(f"| {r['family']} | {r['n']} | {r['m']} | {r['seed']} | "
+                     f"{r['h_lo'] / r['h_nec']:.6f} | "
                      f"{r['gap']:.1e} | {proved:.1e} | {r['solves']} | {r['seconds']:.2f} | "
-                     f"{bs} | {bt} | {ratio} | {diff} |")
+                     f"{wf_s} | {bs} | {bt} | {ratio} | {rf} | {diff} | {load} |")
     return "\n".join(lines)
 
 

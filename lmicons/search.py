@@ -836,31 +836,28 @@ def _prove_upper_first_order(gs: GraphSet, eng: _Engine, rtol: float, h_lo: floa
     last: CheckResult | None = None
     start = prob.last_duals
     found: list[tuple[float, tuple[np.ndarray, ...]]] = []
-    # from a loose target down to a tight one: each success warm-starts the next, the
-    # first failure ends it (anytime: the tightest weights found are proved)
-    fracs = (20.0, 8.0, 4.0, 2.0, 0.8)
-    share = max(100, prob.budget_iters // (2 * len(fracs)))
+    # from a tight target to looser ones, each started from the primal smoothing weights
+    # (measured: better starts than the previous target's weights); the first target
+    # reached ends it, and the tightest weights found are proved
+    fracs = (0.8, 2.0, 4.0, 8.0, 20.0)
+    share = max(100, prob.budget_iters // 6)
     for f in fracs:
         target = h_lo / (1 - min(f * rtol, 0.5))
         if target >= eng.fam.limit:
-            continue
-        if found and found[-1][0] <= target:
-            continue  # already below this target
+            break
+        if prob.dual_iterations >= prob.budget_iters:
+            break
         d = prob.dual_search(target, start=start, max_iters=share)
         ok = d.h_bound is not None and h_lo < d.h_bound < eng.fam.limit
         note = (f"first-order dual search at h = {target:.10g}: h_D = "
                 f"{d.h_bound if d.h_bound is not None else float('nan'):.10g} "
                 f"({d.iterations} iterations)")
         eng.log("dual", target, "proposal" if ok else "no-bound", None, None, d.seconds, note)
-        if not ok:
-            continue
-        assert d.h_bound is not None
-        if found and d.h_bound >= found[-1][0]:
-            break   # no progress toward the tighter target
-        found.append((d.h_bound, d.duals))
-        start = d.duals
-        if d.h_bound > target * (1 + 1e-9):
-            break   # the target was not reached: tighter ones will not be either
+        if ok:
+            assert d.h_bound is not None
+            found.append((d.h_bound, d.duals))
+            if d.h_bound <= target * (1 + 1e-9):
+                break
     best: float | None = None
     for bound, duals in sorted(found, key=lambda x: x[0])[:2]:
         H, res = prove_no_cqlf(gs, bound, duals, rtol)
