@@ -15,6 +15,7 @@ bases by congruence.
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import flint
@@ -216,7 +217,9 @@ def eigenvalue_enclosures(gs: GraphSet, s: int) -> tuple[flint.acb, ...]:
     tuple of flint.acb
         From the exact characteristic polynomial and FLINT's certified root isolation
         (:func:`lmicons.exact.root_enclosures`): exact for Jordan blocks, balls of radius
-        about 1e-150 or smaller. About 0.7 s per graph at n = 100.
+        about 1e-150 or smaller; from n = 61 agents first by a ball similarity with
+        isolated Gershgorin discs (radius about 1e-10; about 1 s at n = 100, 12 s at
+        n = 300), the exact route only when discs overlap.
 
     Examples
     --------
@@ -226,5 +229,61 @@ def eigenvalue_enclosures(gs: GraphSet, s: int) -> tuple[flint.acb, ...]:
     """
     cache = gs._cache.setdefault("eigenvalue_enclosures", {})
     if s not in cache:
-        cache[s] = tuple(root_enclosures(charpoly(rational_reduced(gs)[s])))
+        L = rational_reduced(gs)[s]
+        fast = _similarity_enclosures(L) if L.nrows() >= _FAST_ENCLOSURE_SIZE else None
+        cache[s] = fast if fast is not None else tuple(root_enclosures(charpoly(L)))
     return cache[s]
+
+
+# From this size on the eigenvalues are first enclosed by a ball similarity and Gershgorin
+# discs (O(k^3) ball arithmetic: about 1 s at n = 100 and 12 s at n = 300, where the exact
+# characteristic polynomial's root isolation takes minutes).
+_FAST_ENCLOSURE_SIZE = 60
+
+
+def _similarity_enclosures(L: flint.fmpq_mat) -> tuple[flint.acb, ...] | None:
+    """Eigenvalue enclosures of ``L`` from ``M = V^{-1} L V`` in ball arithmetic (``V`` the
+    float eigenvectors, taken exactly; ``V^{-1}`` a rigorous ball inverse): the Gershgorin
+    discs of ``M`` contain the eigenvalues, and a disc disjoint from all others contains
+    exactly one. Returns one box per eigenvalue when every disc is isolated (by a factor 2
+    in floating point, far beyond rounding), else None (the caller falls back)."""
+    k = L.nrows()
+    Lf = np.array([float(v) for v in L.entries()], dtype=float).reshape(k, k)
+    try:
+        _, V = np.linalg.eig(Lf)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(V)):
+        return None
+    with flint.ctx.workprec(128):
+        Vb = flint.acb_mat(k, k, [flint.acb(complex(v)) for v in V.ravel()])
+        try:
+            Vi = Vb.inv()
+        except (ZeroDivisionError, ValueError):
+            return None
+        rows = (Vi * (flint.acb_mat(L) * Vb)).tolist()
+        centers, radii = [], []
+        for i in range(k):
+            R = flint.arb(0)
+            for j in range(k):
+                if j != i:
+                    R += abs(rows[i][j])
+            R += rows[i][i].rad() * 2          # the center ball itself (real and imag parts)
+            r = float(R.upper())
+            c = rows[i][i]
+            if not (math.isfinite(r) and c.is_finite()):
+                return None
+            centers.append(complex(float(c.real.mid()), float(c.imag.mid())))
+            radii.append(r)
+        cz = np.array(centers)
+        rz = np.array(radii)
+        dist = np.abs(cz[:, None] - cz[None, :])
+        need = 2.0 * (rz[:, None] + rz[None, :])
+        np.fill_diagonal(dist, np.inf)
+        if not np.all(dist > need):
+            return None
+        out = []
+        for i in range(k):
+            box = flint.arb(0, radii[i])
+            out.append(rows[i][i] + flint.acb(box, box))
+    return tuple(out)

@@ -96,3 +96,28 @@ def test_fast_path_at_size():
     r2 = is_positive_definite(shifted)
     assert not r2.positive_definite and r2.method == "negative-direction"
     assert not _leading_minors_positive(shifted.numer_denom()[0])
+
+
+def test_similarity_enclosures_contain_the_exact_roots():
+    """From n = 61 on eigenvalues are enclosed by a ball similarity + isolated Gershgorin
+    discs: each box holds exactly one root of the exact characteristic polynomial (FLINT's
+    certified isolation, the independent oracle), and the boxes are disjoint."""
+    from lmicons import GraphSet
+    from lmicons.exact import charpoly, root_enclosures
+    from lmicons.subspace import _similarity_enclosures, rational_reduced
+
+    rng = np.random.default_rng(7)
+    n = 64
+    A = (rng.random((n, n)) < 0.1).astype(int)
+    np.fill_diagonal(A, 0)
+    for i in range(n):
+        A[i, (i - 1) % n] = 1
+    L = rational_reduced(GraphSet.from_adjacency([A]))[0]
+    boxes = _similarity_enclosures(L)
+    assert boxes is not None and len(boxes) == n - 1
+    roots = root_enclosures(charpoly(L))
+    for r in roots:
+        assert sum(1 for b in boxes if b.overlaps(r)) == 1
+    for i, a in enumerate(boxes):
+        assert not any(a.overlaps(b) for b in boxes[i + 1:])
+        assert float(a.rad()) < 1e-6
