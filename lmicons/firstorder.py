@@ -143,23 +143,15 @@ class _Smoother:
                  ) -> tuple[float, float, list[tuple[np.ndarray, np.ndarray]]]:
         """Return ``(min eigenvalue, smoothed min, [(U_i, w_i)])`` with ``sum w = 1``: the
         smoothing weights ``W_i = U_i diag(w_i) U_i^T``."""
-        pairs = []
-        for i, X in enumerate(Xs):
-            while True:
-                r = self.rank[i]
-                w, U = _low_eigh(X, r)
-                pairs.append((w, U))
-                break
+        pairs = [_low_eigh(X, self.rank[i]) for i, X in enumerate(Xs)]
         lo = min(float(w[0]) for w, _ in pairs)
         cut = lo + 36.0 * mu
         out = []
         total = 0.0
         for i, (w, U) in enumerate(pairs):
             # a partial decomposition must reach past the cut (else the weights are short)
-            if len(w) < self.size and w[-1] < cut:
-                r = min(self.size, max(2 * len(w), int(np.searchsorted(w, cut)) + 8))
-                self.rank[i] = r
-                w, U = _low_eigh(Xs[i], r)
+            while len(w) < self.size and w[-1] < cut:
+                w, U = _low_eigh(Xs[i], min(self.size, 2 * len(w)))
             keep = w < cut
             e = np.exp(-(w[keep] - lo) / mu)
             total += float(e.sum())
