@@ -220,7 +220,16 @@ def find_growing_product(
     best_growth, best_word = -1.0, (0,)
     found: list[tuple[float, tuple[int, ...]]] = []
     length = 0
+    level_start = time.perf_counter()
     for length in range(1, int(max_length) + 1):
+        if length > 1 and deadline is not None:
+            # the next level costs about N times the last one: do not start what the
+            # budget cannot finish
+            now = time.perf_counter()
+            if now + (now - level_start) * min(N, 4) > deadline:
+                exhaustive = False
+                break
+            level_start = now
         if length > 1:
             # extend every survivor by every letter: new product = letter @ old
             prods = np.einsum("aij,bjk->baik", letters, prods).reshape(-1, k, k)

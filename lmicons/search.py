@@ -1032,7 +1032,7 @@ def max_certified_h(
 # The counterexample search after the CQLF bracket gets a work budget tied to the rest:
 # at most _FALSIFY_SHARE times the seconds the CQLF search took, but at least
 # _FALSIFY_MIN_SECONDS (falsify_options["budget"] overrides it; None: no budget).
-_FALSIFY_SHARE = 1.0
+_FALSIFY_SHARE = 0.5
 _FALSIFY_MIN_SECONDS = 1.0
 
 
