@@ -836,17 +836,22 @@ def _prove_upper_first_order(gs: GraphSet, eng: _Engine, rtol: float, h_lo: floa
     last: CheckResult | None = None
     start = prob.last_duals
     found: list[tuple[float, tuple[np.ndarray, ...]]] = []
-    # from a tight target to looser ones, each started from the primal smoothing weights
-    # (measured: better starts than the previous target's weights); the first target
-    # reached ends it, and the tightest weights found are proved
-    fracs = (0.8, 2.0, 4.0, 8.0, 20.0)
+    # targets h_lo / (1 - f rtol), each dual search started from the primal smoothing
+    # weights (measured: better starts than a previous target's weights): from the middle
+    # of the list, tighter after a success, looser after a failure (a target far inside an
+    # unreachable region only burns budget); the tightest weights found are proved
+    fracs = (0.8, 2.0, 4.0, 8.0, 20.0, 50.0)
     share = max(100, prob.budget_iters // 6)
-    for f in fracs:
-        target = h_lo / (1 - min(f * rtol, 0.5))
+    i, direction = 3, 0
+    tried: set[int] = set()
+    while 0 <= i < len(fracs) and i not in tried and prob.dual_iterations < prob.budget_iters:
+        tried.add(i)
+        target = h_lo / (1 - min(fracs[i] * rtol, 0.9))
         if target >= eng.fam.limit:
-            break
-        if prob.dual_iterations >= prob.budget_iters:
-            break
+            if direction > 0:
+                break
+            i, direction = i - 1, -1
+            continue
         d = prob.dual_search(target, start=start, max_iters=share)
         ok = d.h_bound is not None and h_lo < d.h_bound < eng.fam.limit
         note = (f"first-order dual search at h = {target:.10g}: h_D = "
@@ -856,8 +861,15 @@ def _prove_upper_first_order(gs: GraphSet, eng: _Engine, rtol: float, h_lo: floa
         if ok:
             assert d.h_bound is not None
             found.append((d.h_bound, d.duals))
-            if d.h_bound <= target * (1 + 1e-9):
-                break
+        reached = ok and d.h_bound is not None and d.h_bound <= target * (1 + 1e-9)
+        if reached:
+            if direction > 0:
+                break        # the first success going outwards: tighter ones failed
+            i, direction = i - 1, -1
+        else:
+            if direction < 0:
+                break        # the first failure going inwards
+            i, direction = i + 1, 1
     best: float | None = None
     for bound, duals in sorted(found, key=lambda x: x[0])[:2]:
         H, res = prove_no_cqlf(gs, bound, duals, rtol)
