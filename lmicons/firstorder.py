@@ -105,7 +105,7 @@ def make_cqlf_problem(lbars: Sequence[np.ndarray], *, ct: bool, dt: bool,
 
 def default_budget(n: int) -> int:
     """Primal iterations a whole search may spend on ``n`` agents (the dual searches get
-    half of it on top): ``6000 (100 / n)^0.85``, between 1000 and 20000, i.e. about the
+    up to as much again): ``6000 (100 / n)^0.85``, between 1000 and 20000, i.e. about the
     same time at every size (one iteration costs ``O(m n^3)``: about 5 ms at n = 100 and
     80 ms at n = 300 for m = 3 on one core), well within a minute at n = 100 and five
     minutes at n = 300.
@@ -238,7 +238,8 @@ class FirstOrderCQLF:
     budget_iters : int, optional
         Primal iterations over the life of the object: the whole search's work cap
         (default :func:`default_budget`). A solve past it returns ``"solver_error"`` (no
-        information). The dual searches get half of it on top (a third at most each).
+        information). The dual searches of :func:`lmicons.search.max_certified_h` get up to
+        as much again (a sixth per target).
     threads : int
         BLAS threads during the iterations (threadpoolctl). Default 1: on a shared 2-core
         machine two OpenBLAS threads per process made eigendecompositions 5-50x slower
