@@ -418,3 +418,13 @@ def test_simulate_x0_and_errors(tmp_path):
     code, _, err = run("simulate", "path-3", "--h", "0.5", "--schedule", str(tmp_path / "no"),
                        "--random", "1")
     assert code == 2 and "not both" in err
+
+
+def test_max_h_solver_option():
+    """--solver reaches the search (the certificate names the solver); a bad one is a usage
+    error (exit 2)."""
+    code, data, _ = run_json("max-h", "directed-switching-pair", "--quiet", "--no-falsify",
+                             "--solver", "clarabel", "--rtol", "1e-3")
+    assert code == 0 and "Clarabel" in data["certificate"]["provenance"]["method"]
+    code, _, err = run("max-h", "directed-switching-pair", "--solver", "mosek")
+    assert code == 2 and "solver" in err
