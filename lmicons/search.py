@@ -841,12 +841,13 @@ def _prove_upper_first_order(gs: GraphSet, eng: _Engine, rtol: float, h_lo: floa
     # of the list, tighter after a success, looser after a failure (a target far inside an
     # unreachable region only burns budget); the tightest weights found are proved
     fracs = (0.8, 2.0, 4.0, 8.0, 20.0, 50.0)
+    wide = max(rtol, 2e-3)  # first-order accuracy: targets closer than 0.2% are not reached
     share = max(100, prob.budget_iters // 6)
     i, direction = 3, 0
     tried: set[int] = set()
     while 0 <= i < len(fracs) and i not in tried and prob.dual_iterations < prob.budget_iters:
         tried.add(i)
-        target = h_lo / (1 - min(fracs[i] * rtol, 0.9))
+        target = h_lo / (1 - min(fracs[i] * wide, 0.9))
         if target >= eng.fam.limit:
             if direction > 0:
                 break
