@@ -294,6 +294,34 @@ class FirstOrderCQLF:
         self._mu: float | None = None
         self.last_duals: tuple[np.ndarray, ...] | None = None
 
+    def dual_search(self, h: float, start: Sequence[np.ndarray] | None = None,
+                    max_iters: int | None = None, deadline: float | None = None
+                    ) -> DualSearch:
+        """Weights ``Z_s >= 0`` on the DT blocks with a small dual level ``h_D(Z)``, aimed
+        at ``h`` (a floating-point proposal; :func:`lmicons.search.prove_no_cqlf` proves it).
+
+        Parameters
+        ----------
+        h : float
+            Target: the search stops once ``h_D(Z) <= h`` and then keeps lowering ``h_D``
+            by scaled Dinkelbach steps while its iterations last.
+        start : sequence of numpy.ndarray, optional
+            Initial weights (e.g. :attr:`last_duals`, the smoothing weights of the last
+            solve), mixed with 10% of ``I``; default ``I``.
+        max_iters : int, optional
+            Iterations (default a third of the budget, within half of it in total).
+        deadline : float, optional
+            A ``time.perf_counter()`` value to stop at.
+
+        Returns
+        -------
+        DualSearch
+        """
+        its = max_iters or max(100, min(self.budget_iters // 3,
+                                        self.budget_iters // 2 - self.dual_iterations))
+        with threadpool_limits(limits=self.threads, user_api="blas"):
+            return _dual_search(self, h, start, its, deadline)
+
     def describe_last(self) -> str:
         """One line on the last solve, for the search trace."""
         return (f"first-order: {self.last.iterations} iterations (total {self.iterations}), "
@@ -693,14 +721,5 @@ def _dual_search(prob: FirstOrderCQLF, h: float, start: Sequence[np.ndarray] | N
     return DualSearch(hb, tuple(best_W), its, time.perf_counter() - t0)
 
 
-FirstOrderCQLF.dual_search = lambda self, h, start=None, max_iters=None, deadline=None: (  # type: ignore[attr-defined]
-    _dual_search_limited(self, h, start, max_iters or max(100, min(
-        self.budget_iters // 3, self.budget_iters // 2 - self.dual_iterations)), deadline))
-
-
-def _dual_search_limited(prob: FirstOrderCQLF, h: float, start: Sequence[np.ndarray] | None,
-                         max_iters: int, deadline: float | None) -> DualSearch:
-    with threadpool_limits(limits=prob.threads, user_api="blas"):
-        return _dual_search(prob, h, start, max_iters, deadline)
 
 
