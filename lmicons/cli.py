@@ -143,7 +143,8 @@ def _cmd_max_h(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         r = max_certified_h(_graphs(args.graphs), rtol=args.rtol, max_solves=args.max_solves,
                             progress=prog, falsify=not args.no_falsify,
                             falsify_options={"max_length": args.max_length},
-                            degree=args.degree, degree_options=dopts, sector=sector)
+                            degree=args.degree, degree_options=dopts, sector=sector,
+                            solver=args.solver)
     finally:
         prog.done()
     _emit(args, r, out)
@@ -360,6 +361,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="degree=auto: stop climbing below this relative bracket width "
                          "(0.005)")
     sector_opt(sp)
+    sp.add_argument("--solver", choices=("auto", "clarabel", "first-order"), default="auto",
+                    help="SDP seam: Clarabel below 36 agents, first order from there on "
+                         "(auto), or forced")
     common(sp)
     sp.set_defaults(func=_cmd_max_h)
 

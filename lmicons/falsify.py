@@ -131,6 +131,7 @@ def find_growing_product(
     max_candidates: int = 10,
     accept: Callable[[list[tuple[int, ...]], list[float]], bool] | None = None,
     max_products: int | None = None,
+    deadline: float | None = None,
 ) -> GrowthSearch:
     """Search products of ``matrices`` for one with spectral radius ``>= target``.
 
@@ -159,6 +160,9 @@ def find_growing_product(
         Work budget: the search does not start a level whose products would take the total
         examined beyond it (the search is then not exhaustive; ``covered`` says how far it
         got). Default: no budget.
+    deadline : float, optional
+        A ``time.perf_counter()`` value: no level is started after it (the search is then
+        not exhaustive).
 
     Returns
     -------
@@ -233,11 +237,21 @@ def find_growing_product(
     length = 0
     covered = 0
     budget_hit = False
+    level_start = time.perf_counter()
     for length in range(1, int(max_length) + 1):
         if length > 1 and max_products is not None and products + len(prods) * N > max_products:
             budget_hit = True
             length -= 1
             break
+        if length > 1 and deadline is not None:
+            # the next level costs about N times the last one: do not start what the
+            # budget cannot finish
+            now = time.perf_counter()
+            if now + (now - level_start) * min(N, 4) > deadline:
+                exhaustive = False
+                length -= 1
+                break
+            level_start = now
         if length > 1:
             # extend every survivor by every letter: new product = letter @ old
             prods = np.einsum("aij,bjk->baik", letters, prods).reshape(-1, k, k)
@@ -276,6 +290,9 @@ def find_growing_product(
         if len(prods) == 0:
             if exhaustive:
                 covered = int(max_length)  # no survivor: no longer cycle reaches the target
+            break
+        if deadline is not None and time.perf_counter() > deadline and length < int(max_length):
+            exhaustive = False  # the work budget ran out
             break
     exhaustive = exhaustive and not stopped and not budget_hit
     upper: float | None = None
@@ -363,6 +380,7 @@ def find_counterexample(
     max_level: int = 20000,
     max_checks: int = 20,
     max_products: int | None = None,
+    deadline: float | None = None,
     sector: object = None,
 ) -> FalsifyResult:
     """Search for a switching cycle that does not converge at ``h``, and check it.
@@ -399,6 +417,9 @@ def find_counterexample(
         coupling ``gamma2 z`` is in the class, so its cycles are searched
         (:func:`lmicons.sector_search.find_counterexample_sector`; ``taus`` are then the
         nonlinear protocol's durations).
+    deadline : float, optional
+        A ``time.perf_counter()`` value after which no further cycle length is searched
+        (the search is then reported as not exhaustive).
 
     Returns
     -------
@@ -505,7 +526,7 @@ def find_counterexample(
     if mats and not early:
         search = find_growing_product(mats, max_length=max_length, norm_P=P,
                                       max_level=max_level, accept=accept,
-                                      max_products=int(max_products))
+                                      max_products=int(max_products), deadline=deadline)
     seconds = time.perf_counter() - t0
     common: dict[str, Any] = dict(
         graph_set=gs.name, h=float(hq), h_exact=hq, max_length=int(max_length), taus=tq,
@@ -600,10 +621,12 @@ def smallest_falsified_h(
     *,
     rtol: float = 1e-3,
     max_searches: int = 12,
+    budget: float | None = None,
+    progress: Callable[[FalsifyResult, Counterexample | None], None] | None = None,
     **search_options: Any,
 ) -> tuple[Counterexample | None, list[FalsifyResult]]:
-    """Bisect on ``h`` with :func:`find_counterexample`: the smallest ``h`` in ``(lo, hi]``
-    at which a checked counterexample was found.
+    """The smallest ``h`` in ``(lo, hi]`` at which a checked counterexample was found,
+    searched from the top down with :func:`find_counterexample` (anytime).
 
     Parameters
     ----------
@@ -611,12 +634,17 @@ def smallest_falsified_h(
     lo : rational-like
         Below it no search is made (e.g. the certified ``h_lo``, where none can exist).
     hi : rational-like
-        First ``h`` searched (e.g. a rational just above ``h_nec``, where a single DT mode
+        First ``h`` checked (e.g. a rational just above ``h_nec``, where a single DT mode
         diverges).
     rtol : float
         Stop when the unsearched gap ``(h_fals - h_searched) / h_fals`` is below it.
     max_searches : int
         Searches allowed.
+    budget : float, optional
+        Seconds of work allowed; the search running when it ends stops at its next cycle
+        length, and the best checked counterexample so far is returned (anytime).
+    progress : callable, optional
+        Called after every search with its result and the best counterexample so far.
     **search_options
         Passed to :func:`find_counterexample` (``max_length``, ``taus``, ``norm``, ...).
         With default ``taus`` the CT durations follow each searched ``h`` and stay fixed
@@ -640,9 +668,14 @@ def smallest_falsified_h(
     -----
     After each found cycle its own crossing ``rho(T(h)) = 1`` is located by floating-point
     bisection along ``h`` (cheap: one ``k x k`` product per step), rounded up to a short
-    rational and re-checked rigorously (with small upward steps if needed); the next search
-    is made halfway between the highest ``h`` searched without success and that crossing.
+    rational and re-checked rigorously (with small upward steps if needed). Searches that
+    find a cycle are cheap and those that find none are exhaustive (expensive), so the
+    next search is made a quarter of the way down from the best ``h_fals`` toward the
+    highest ``h`` searched without success, and halfway once a search has failed
+    (bisection). Every counterexample returned is checked, whatever the budget.
     """
+    t_start = time.perf_counter()
+    deadline = None if budget is None else t_start + float(budget)
     loq, hiq = to_level(lo, "lo"), to_level(hi, "hi")
     if loq >= hiq:
         raise ArgumentError(f"lo = {float(loq):.10g} must be below hi = {float(hiq):.10g}")
@@ -659,25 +692,39 @@ def smallest_falsified_h(
             best = Counterexample(gs, hiq, (("DT", g),), c)
             break
     searched_lo = loq
+    failed = False
     h = hiq if best is None else None
     for _ in range(int(max_searches) + 1):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
         if h is None:
             top = best.h if best is not None else hiq
             if top <= searched_lo or (top - searched_lo) <= rtol * top:
                 break
-            h = round_up(float(searched_lo + top) / 2, 12)
+            frac = 0.5 if failed else 0.25
+            h = round_up(float(top - (top - searched_lo) * Fraction(frac)), 12)
             if not searched_lo < h < top:
                 break
         if len(runs) >= int(max_searches):
             break
-        r = find_counterexample(gs, h, **search_options)
+        r = find_counterexample(gs, h, deadline=deadline, **search_options)
         runs.append(r)
         if r.counterexample is not None:
             cex = _refine(gs, r.counterexample, searched_lo)
             if best is None or cex.h < best.h:
                 best = cex
-        else:
+        elif r.exhaustive or r.growth_upper is not None:
             searched_lo = max(searched_lo, h)
+            failed = True
+        else:
+            failed = True   # stopped by the budget or truncated: nothing learned below
+            if deadline is not None and time.perf_counter() > deadline:
+                if progress is not None:
+                    progress(r, best)
+                break
+            searched_lo = max(searched_lo, h)
+        if progress is not None:
+            progress(r, best)
         h = None
     return best, runs
 

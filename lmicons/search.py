@@ -53,6 +53,7 @@ from .exact import (
     to_level,
 )
 from .falsify import smallest_falsified_h
+from .firstorder import make_cqlf_problem
 from .graphs import GraphSet
 from .jsonio import now
 from .lmi import CQLFProblem, SolveOutcome, lyapunov_terms
@@ -680,11 +681,18 @@ class _Engine:
         note = "no information at this step"
         if coarse:
             note = "coarse tolerance; " + note
+        extra = getattr(self.fam.problem, "describe_last", None)
+        if extra is not None:
+            note = f"{note}; {extra()}"
         if out.accurate:
             assert out.P is not None and out.margin is not None
             own = self.fam.value(out.P)
-            note = self._admit(own, Candidate("SDP (Clarabel, cvxpy)", out.P))
-            bound = None if coarse else self.fam.upper_bound(out, theta)
+            label = getattr(self.fam.problem, "label", "SDP (Clarabel, cvxpy)")
+            note = self._admit(own, Candidate(label, out.P)) + (
+                f"; {extra()}" if extra is not None else "")
+            # a first-order solver's negative margin is no claim of infeasibility
+            claims = getattr(self.fam.problem, "claims_infeasibility", True)
+            bound = None if coarse or not claims else self.fam.upper_bound(out, theta)
             if bound is not None and bound < self.hi and (
                     self.best is None or bound > self.best.theta):
                 self.hi, self.hi_basis = bound, "solver"
@@ -730,6 +738,10 @@ class _Engine:
         # A chain that stalls below the best level gives way to the next start; one that
         # stalls at the top is followed by 4., a solve just above it (the bracket).
         used: list[np.ndarray] = []
+        # an inexact (first-order) solver: follow the own levels while they improve by more
+        # than min_step rtol per solve; its margins are no bracket
+        inexact = not getattr(fam.problem, "claims_infeasibility", True)
+        min_step = getattr(fam.problem, "min_step", 0.25)
         while not self.close() and self.budget():
             start = self._starts(used)
             if start is None:
@@ -746,11 +758,13 @@ class _Engine:
                 if not ok:  # no answer: retry once with the plain normalisation
                     ok, margin, own, newP = self.solve("dinkelbach", target, None)
                 step = (own - level) if ok and own is not None and math.isfinite(own) else 0.0
-                if not (ok and margin is not None and margin > _CONVERGED
-                        and step > 0.25 * rtol * self._scale(level)):
+                if not (ok and margin is not None and (margin > _CONVERGED or inexact)
+                        and step > min_step * rtol * self._scale(level)):
                     if coarse:
                         coarse = False  # a coarse answer decides nothing: redo it accurately
                         continue
+                    if inexact:
+                        break
                     if ok and margin is not None and margin > _INFEASIBLE and self.budget():
                         # "feasible" but no better P (solver accuracy at the boundary): ask
                         # once more with the plain normalisation, for the bracket
@@ -762,12 +776,13 @@ class _Engine:
                 # steps far too small to reach the upper end (e.g. a Jordan block: the
                 # supremum is not attained and P degenerates): stop after three of them
                 crawl = crawl + 1 if step < 0.02 * (self.hi - level + step) else 0
-                if crawl >= 3:
+                if crawl >= 3 and not inexact:  # (a first-order search is budgeted instead)
                     return
                 hist.append(level)
                 if len(hist) >= 3 and self.budget():
                     d1, d2 = hist[-2] - hist[-3], hist[-1] - hist[-2]
-                    if d1 > 0 and 0 < d2 < d1:
+                    # (not once the steps are within ~100 rtol: Dinkelbach is superlinear there)
+                    if d1 > 0 and 0 < d2 < d1 and d2 > 100 * rtol * self._scale(level):
                         r = d2 / d1
                         guess = min(hist[-1] + d2 * r / (1 - r),
                                     self.hi - 0.5 * rtol * self._scale(self.hi))
@@ -778,7 +793,9 @@ class _Engine:
                                 level, P = own, newP
                                 hist.append(level)
             best = self.best
-            if best is None or self.close() or level < best.theta - 0.25 * rtol * self._scale(
+            # a chain that stalled clearly below the best level gives way to the next start
+            # (a few rtol: the bracket solve's own P may sit a hair above the chain's end)
+            if best is None or self.close() or level < best.theta - 4 * rtol * self._scale(
                     best.theta):
                 continue  # this chain stalled below the best level: next start
             return  # the chain stalled at the top, after a solve just above it
@@ -830,6 +847,8 @@ def _check_rtol(rtol: float) -> float:
 def _prove_upper(gs: GraphSet, eng: _Engine, rtol: float, h_lo: float
                  ) -> tuple[float | None, CheckResult | None]:
     """Smallest ``H`` with an exact proof that no CQLF exists for ``h >= H``."""
+    if getattr(eng.fam._problem, "dual_search", None) is not None:
+        return _prove_upper_first_order(gs, eng, rtol, h_lo)
     best: float | None = None
     last: CheckResult | None = None
     tried = 0
@@ -859,6 +878,63 @@ def _prove_upper(gs: GraphSet, eng: _Engine, rtol: float, h_lo: float
     return best, last
 
 
+def _prove_upper_first_order(gs: GraphSet, eng: _Engine, rtol: float, h_lo: float
+                             ) -> tuple[float | None, CheckResult | None]:
+    """The dual side at scale: the first-order solver's own dual search (weights
+    ``Z_s >= 0`` minimising ``h_D(Z)``, see :meth:`lmicons.firstorder.FirstOrderCQLF.dual_search`)
+    aimed just inside the target bracket, then proved exactly by :func:`prove_no_cqlf`."""
+    prob = eng.fam.problem
+    last: CheckResult | None = None
+    start = prob.last_duals
+    found: list[tuple[float, tuple[np.ndarray, ...]]] = []
+    # targets h_lo / (1 - f rtol), each dual search started from the primal smoothing
+    # weights (measured: better starts than a previous target's weights): from the middle
+    # of the list, tighter after a success, looser after a failure (a target far inside an
+    # unreachable region only burns budget); the tightest weights found are proved
+    fracs = (0.8, 2.0, 4.0, 8.0, 20.0, 50.0)
+    wide = max(rtol, 2e-3)  # first-order accuracy: targets closer than 0.2% are not reached
+    share = max(100, prob.budget_iters // 6)
+    i, direction = 3, 0
+    tried: set[int] = set()
+    while 0 <= i < len(fracs) and i not in tried and prob.dual_iterations < prob.budget_iters:
+        tried.add(i)
+        target = h_lo / (1 - min(fracs[i] * wide, 0.9))
+        if target >= eng.fam.limit:
+            if direction > 0:
+                break
+            i, direction = i - 1, -1
+            continue
+        d = prob.dual_search(target, start=start, max_iters=share)
+        ok = d.h_bound is not None and h_lo < d.h_bound < eng.fam.limit
+        note = (f"first-order dual search at h = {target:.10g}: h_D = "
+                f"{d.h_bound if d.h_bound is not None else float('nan'):.10g} "
+                f"({d.iterations} iterations)")
+        eng.log("dual", target, "proposal" if ok else "no-bound", None, None, d.seconds, note)
+        if ok:
+            assert d.h_bound is not None
+            found.append((d.h_bound, d.duals))
+        reached = ok and d.h_bound is not None and d.h_bound <= target * (1 + 1e-9)
+        if reached:
+            if direction > 0:
+                break        # the first success going outwards: tighter ones failed
+            i, direction = i - 1, -1
+        else:
+            if direction < 0:
+                break        # the first failure going inwards
+            i, direction = i + 1, 1
+    best: float | None = None
+    for bound, duals in sorted(found, key=lambda x: x[0])[:2]:
+        H, res = prove_no_cqlf(gs, bound, duals, rtol)
+        last = res
+        eng.log("dual-check", float(H) if H is not None else bound,
+                "valid" if H is not None else "invalid", None, None, res.seconds if res else 0.0,
+                res.reason if res is not None else "")
+        if H is not None:
+            best = float_above(H)
+            break
+    return best, last
+
+
 def max_certified_h(
     gs: GraphSet,
     *,
@@ -870,6 +946,7 @@ def max_certified_h(
     degree: int | str = "auto",
     degree_options: Mapping[str, Any] | None = None,
     sector: object = None,
+    solver: str = "auto",
 ) -> MaxHResult:
     """The largest sampling period with an exact certificate, bracketed.
 
@@ -911,6 +988,10 @@ def max_certified_h(
         protocol, :func:`lmicons.sector_search.max_certified_h_sector`): ``h_lo`` by an
         S-procedure certificate (undirected sets: the exact limit, no SDP), ``h_fals`` and
         ``h_nec`` for ``f = gamma2 z``, Corollary 1's bound as ``paper_bound``.
+    solver : {"auto", "clarabel", "first-order"}
+        The SDP seam: Clarabel (interior point) below ``n = FO_CROSSOVER`` agents, the
+        first-order solver of :mod:`lmicons.firstorder` from there on (``"auto"``), or
+        one of them forced.
 
     Returns
     -------
@@ -956,12 +1037,17 @@ def max_certified_h(
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
             raise ArgumentError(f"falsify_options[{key!r}] must be an integer >= 1, got {v!r}")
     dopts = _degree_options(degree, degree_options)
+    bud = (falsify_options or {}).get("budget")
+    if bud is not None and (isinstance(bud, bool) or not isinstance(bud, (int, float))
+                            or not bud > 0):
+        raise ArgumentError(f"falsify_options['budget'] must be a positive number of seconds "
+                            f"or None, got {bud!r}")
     b = analytic_bounds(gs)
     steps: list[SearchStep] = []
 
     def finish(r: MaxHResult) -> MaxHResult:
         if falsify:
-            r = _with_falsification(gs, r, t0, dict(falsify_options or {}), nec_up)
+            r = _with_falsification(gs, r, t0, dict(falsify_options or {}), nec_up, progress)
         if degree_plan(degree)[0] < 2 or max_solves == 0 or (
                 r.certificate is not None and r.gap <= rtol and r.h_hi_basis == "h_nec"):
             return r        # the CQLF reaches h_nec: nothing above it to certify
@@ -975,13 +1061,16 @@ def max_certified_h(
                           f"no h > 0 works: {nod}", rtol, time.perf_counter() - t0,
                           graph_set=gs.name, disproof=nod)
     lbars = list(orthonormal_reduced(gs))
-    fam = _HFamily(gs, lbars, lambda: CQLFProblem(lbars, ct=False, dt=True),
+    if solver not in ("auto", "clarabel", "first-order"):
+        raise ArgumentError(f"solver must be 'auto', 'clarabel' or 'first-order', got {solver!r}")
+    fam = _HFamily(gs, lbars, lambda: make_cqlf_problem(lbars, ct=False, dt=True, solver=solver),
                    limit=b.h_nec, base=0.0)
     eng = _Engine(fam, rtol, max_solves, steps, progress)
     for cand in cheap_candidates(gs, h=_commuting_levels(b.h_nec, rtol)):
         eng.add(cand)
     eng.run()
-    if eng.hi_basis == "solver" and eng.best is not None:
+    first_order = getattr(fam._problem, "dual_search", None) is not None
+    if eng.best is not None and (eng.hi_basis == "solver" or (first_order and not eng.close())):
         # the upper end, proved: dual certificates of the solves that came back infeasible,
         # and if none proves a tight bound, one solve a little further up
         proved, no_cqlf = _prove_upper(gs, eng, rtol, eng.best.theta)
@@ -1075,10 +1164,19 @@ def _degree_options(degree: int | str, options: Mapping[str, Any] | None) -> dic
     return out
 
 
+# The counterexample search after the CQLF bracket gets a work budget tied to the rest:
+# at most _FALSIFY_SHARE times the seconds the CQLF search took, but at least
+# _FALSIFY_MIN_SECONDS (falsify_options["budget"] overrides it; None: no budget).
+_FALSIFY_SHARE = 0.5
+_FALSIFY_MIN_SECONDS = 1.0
+
+
 def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
-                        options: dict[str, Any], nec_up: float) -> MaxHResult:
+                        options: dict[str, Any], nec_up: float,
+                        progress: Progress | None = None) -> MaxHResult:
     """Add ``h_fals`` (a checked counterexample) to a max-h result; ``nec_up`` is the
-    proved upper bound of ``h_nec`` (a single DT mode fails there)."""
+    proved upper bound of ``h_nec`` (a single DT mode fails there). The search is anytime:
+    when its budget ends the best checked ``h_fals`` so far is kept."""
     t1 = time.perf_counter()
     top = nec_up
     if not (math.isfinite(top) and top > 0):
@@ -1090,13 +1188,32 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
     options.setdefault("max_length", 16)
     if "norm" not in options and r.certificate is not None:
         options["norm"] = r.certificate.P_orthonormal()
-    cex, runs = smallest_falsified_h(gs, lo, hi, **options)
+    if "budget" not in options:
+        options["budget"] = max(_FALSIFY_MIN_SECONDS, _FALSIFY_SHARE * r.seconds)
+    budget = options["budget"]
+    fsteps: list[SearchStep] = []
+
+    def report(run: Any, best: Any) -> None:
+        top = float_above(best.h) if best is not None else float(hi)
+        step = SearchStep(len(r.trace) + len(fsteps) + 1, "falsify", run.h,
+                          run.verdict.name.lower(), None, None, r.h_lo, top, run.seconds,
+                          f"[h_fals] {run.products} cycles examined; best checked h_fals "
+                          f"{top:.10g}")
+        fsteps.append(step)
+        if progress is not None:
+            progress(step)
+
+    cex, runs = smallest_falsified_h(gs, lo, hi, progress=report, **options)
     secs = time.perf_counter() - t1
+    out_of_budget = budget is not None and secs >= float(budget)
     products = sum(x.products for x in runs)
+    budget_note = (f"; the counterexample search stopped at its budget of {float(budget):.2g} s "
+                   "(the best checked h_fals so far is reported)" if out_of_budget else "")
     if cex is None:
         note = (f"; no counterexample found below h_nec ({len(runs)} searches, "
-                f"{products} cycles examined)")
+                f"{products} cycles examined)") + budget_note
         return replace(r, reason=r.reason + note, falsify_searches=len(runs),
+                       trace=r.trace + tuple(fsteps),
                        falsify_products=products, falsify_seconds=secs,
                        seconds=time.perf_counter() - t0)
     h_fals = float_above(cex.h)
@@ -1104,8 +1221,9 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
     lo_text = decimal_str(r.certificate.h if r.certificate is not None else r.h_lo, up=False)
     note = (f"; h_fals = {decimal_str(cex.h, up=True)}: the cycle {cycle_str(cex.cycle)} does "
             f"not converge there ({cex.evidence.method}), so the true limit lies in "
-            f"[{lo_text}, {decimal_str(cex.h, up=True)}] (relative width {gap:.1e})")
+            f"[{lo_text}, {decimal_str(cex.h, up=True)}] (relative width {gap:.1e})") + budget_note
     return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=cex,
+                   trace=r.trace + tuple(fsteps),
                    falsify_searches=len(runs), falsify_products=products,
                    falsify_seconds=secs, seconds=time.perf_counter() - t0)
 

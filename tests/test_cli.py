@@ -9,7 +9,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import EXAMPLES, undirected_h_star
+from conftest import EXAMPLES, LARGE_EXAMPLES, undirected_h_star
 
 import lmicons
 from lmicons.cli import main
@@ -217,7 +217,7 @@ def test_examples_lists_every_builtin():
         assert name in out
     code, rows, _ = run_json("examples")
     assert code == 0
-    assert sorted(r["name"] for r in rows) == sorted(EXAMPLES)
+    assert sorted(r["name"] for r in rows) == sorted(EXAMPLES + LARGE_EXAMPLES)
     by_name = {r["name"]: r for r in rows}
     assert by_name["paper-example-2"]["agents"] == 6
     assert by_name["paper-example-2"]["graphs"] == 3
@@ -419,3 +419,13 @@ def test_simulate_x0_and_errors(tmp_path):
     code, _, err = run("simulate", "path-3", "--h", "0.5", "--schedule", str(tmp_path / "no"),
                        "--random", "1")
     assert code == 2 and "not both" in err
+
+
+def test_max_h_solver_option():
+    """--solver reaches the search (the certificate names the solver); a bad one is a usage
+    error (exit 2)."""
+    code, data, _ = run_json("max-h", "directed-switching-pair", "--quiet", "--no-falsify",
+                             "--solver", "clarabel", "--rtol", "1e-3")
+    assert code == 0 and "Clarabel" in data["certificate"]["provenance"]["method"]
+    code, _, err = run("max-h", "directed-switching-pair", "--solver", "mosek")
+    assert code == 2 and "solver" in err
