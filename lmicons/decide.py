@@ -30,10 +30,11 @@ from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
 from .errors import ArgumentError
 from .exact import fraction_str, to_level
 from .falsify import find_counterexample
+from .firstorder import make_cqlf_problem
 from .graphs import GraphSet
 from .jsonio import now
 from .lift import lifted_size
-from .lmi import CQLFProblem, block_margins
+from .lmi import block_margins
 from .polysearch import DEFAULT_MAX_LIFTED, certify_at_degree, degree_plan, sector_degree
 from .quadratic import Certificate
 from .results import CertifyResult, Verdict
@@ -121,9 +122,10 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
     if not use_sdp:
         return (None, "no closed-form candidate works and SDP is disabled (use_sdp=False)",
                 best_margins, best_cand.label, 0, None)
-    label = "SDP (Clarabel, cvxpy)"
     # 1. one well-centred SDP at the claim (P >= t I): enough far from the boundary
-    problem = CQLFProblem(lbars, ct=rq > 0, dt=True)
+    # (Clarabel below the crossover size, the first-order solver above it, as in max-h)
+    problem = make_cqlf_problem(lbars, ct=rq > 0, dt=True)
+    label = getattr(problem, "label", "SDP (Clarabel, cvxpy)")
     out = problem.solve(h=hf, rho=rf, kappa=kf)
     calls = out.calls
     if out.accurate and out.margin is not None and out.margin > 0:
@@ -141,7 +143,7 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
     if rq == 0 and kq == 1:
         limit = analytic_bounds(gs).h_nec
         # a fresh model, as in max_certified_h (Clarabel's answers depend on its history)
-        fam: _Family = _HFamily(gs, lbars, lambda: CQLFProblem(lbars, ct=False, dt=True),
+        fam: _Family = _HFamily(gs, lbars, lambda: make_cqlf_problem(lbars, ct=False, dt=True),
                                 limit=limit, base=0.0)
         target = hf
         eng = _Engine(fam, _SEARCH_RTOL, _CLAIM_SOLVES, [], None)

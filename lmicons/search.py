@@ -1319,7 +1319,7 @@ def max_decay_rate(
     def problem(key: str) -> Callable[[], CQLFProblem]:
         def make() -> CQLFProblem:
             if key not in problems:
-                problems[key] = CQLFProblem(lbars, ct=(key == "ct+dt"), dt=True)
+                problems[key] = make_cqlf_problem(lbars, ct=(key == "ct+dt"), dt=True)
             return problems[key]
         return make
 
