@@ -26,7 +26,9 @@ from fractions import Fraction
 import numpy as np
 
 from .bounds import analytic_bounds
+from .candidates import Candidate, cheap_candidates, commuting_levels, own_h, own_rates
 from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
+from .engine import Engine, Family, HFamily
 from .errors import ArgumentError
 from .exact import fraction_str, to_level
 from .falsify import find_counterexample
@@ -38,16 +40,6 @@ from .lmi import block_margins
 from .polysearch import DEFAULT_MAX_LIFTED, certify_at_degree, degree_plan, sector_degree
 from .quadratic import Certificate
 from .results import CertifyResult, Verdict
-from .search import (
-    Candidate,
-    _commuting_levels,
-    _Engine,
-    _Family,
-    _HFamily,
-    cheap_candidates,
-    own_h,
-    own_rates,
-)
 from .subspace import orthonormal_reduced
 from .verify import verify_lmis
 
@@ -65,7 +57,7 @@ _AIM = 2e-6
 _SEARCH_RTOL = 1e-6
 
 
-class _ClaimFamily(_Family):
+class _ClaimFamily(Family):
     """The claim ``(h, rho_c, kappa)`` as a level: ``theta = 1`` is the claim, ``theta`` scales
     it (``rho = theta rho_c``, ``kappa^theta``) at fixed ``h``. A ``P``'s own level is the
     largest ``theta`` it certifies."""
@@ -143,17 +135,17 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
     if rq == 0 and kq == 1:
         limit = analytic_bounds(gs).h_nec
         # a fresh model, as in max_certified_h (Clarabel's answers depend on its history)
-        fam: _Family = _HFamily(gs, lbars, lambda: make_cqlf_problem(lbars, ct=False, dt=True),
+        fam: Family = HFamily(gs, lbars, lambda: make_cqlf_problem(lbars, ct=False, dt=True),
                                 limit=limit, base=0.0)
         target = hf
-        eng = _Engine(fam, _SEARCH_RTOL, _CLAIM_SOLVES, [], None)
-        for cand in cheap_candidates(gs, h=_commuting_levels(limit, _SEARCH_RTOL)):
+        eng = Engine(fam, _SEARCH_RTOL, _CLAIM_SOLVES, [], None)
+        for cand in cheap_candidates(gs, h=commuting_levels(limit, _SEARCH_RTOL)):
             eng.add(cand)
     else:
         fam = _ClaimFamily(gs, lbars, lambda: problem, limit=1 + _AIM, base=0.0, h=hf, rho=rf,
                            kappa=kf)
         target = 1.0
-        eng = _Engine(fam, _AIM / 2, _CLAIM_SOLVES, [], None)
+        eng = Engine(fam, _AIM / 2, _CLAIM_SOLVES, [], None)
         for cand, _ in tried:
             eng.add(cand)
     eng.stop_at = target

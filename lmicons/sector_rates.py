@@ -18,8 +18,9 @@ from fractions import Fraction
 from typing import Any
 
 from .bounds import analytic_bounds
+from .engine import check_rtol, dt_exponent, kappa_up
 from .errors import ArgumentError
-from .exact import float_above, float_below, fraction_str, round_down, round_up, to_level
+from .exact import float_above, float_below, fraction_str, round_down, to_level
 from .graphs import GraphSet
 from .results import DecayRateResult, SearchStep, Verdict
 from .sector import as_sector, edge_forms
@@ -30,27 +31,12 @@ from .sector_search import (
     _Bisection,
     _Cand,
     _certify_pool,
-    _check_rtol,
     _rational_certificate,
     _sector_disproof,
     wrap_certificate,
 )
 
 __all__ = ["max_decay_rate_sector"]
-
-
-_MAX_EXPONENT = 50.0
-
-
-def _exponent(kappa: float) -> float:
-    if not kappa < 1:
-        return -math.inf
-    return _MAX_EXPONENT if kappa <= math.exp(-2 * _MAX_EXPONENT) else -0.5 * math.log(kappa)
-
-
-def _kappa_up(kappa: float, slack: float) -> Fraction:
-    k = max(kappa, math.exp(-2 * _MAX_EXPONENT)) ** (1 - slack)
-    return min(Fraction(1), round_up(k, digits=15))
 
 
 def max_decay_rate_sector(
@@ -84,7 +70,7 @@ def max_decay_rate_sector(
     t0 = time.perf_counter()
     sec = as_sector(sector)
     hq = to_level(h, "h")
-    rtol = _check_rtol(rtol)
+    rtol = check_rtol(rtol)
     if isinstance(max_solves, bool) or not isinstance(max_solves, int) or max_solves < 1:
         raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
     g1, g2 = sec.gamma1, sec.gamma2
@@ -99,7 +85,7 @@ def max_decay_rate_sector(
             return wrap_certificate(c, sec, hq)
 
         a_lim = None if r.alpha_limit is None else min(
-            float(g) * r.rho_c_limit, _exponent(r.kappa_limit))
+            float(g) * r.rho_c_limit, dt_exponent(r.kappa_limit))
         ac = w(r.certificate)
         return replace(r, h=hf, rho_c=r.rho_c * float(g) if r.rho_c_certificate is None else
                        float_below(r.rho_c_certificate.rho_c * g), rho_c_limit=r.rho_c_limit
@@ -111,7 +97,7 @@ def max_decay_rate_sector(
     b1, b2 = analytic_bounds(gs, g1 * hq), analytic_bounds(gs, g2 * hq)
     rho_lim = float(g1) * b1.rho_c_limit
     kap_lim = max(b1.kappa_limit, b2.kappa_limit)
-    th_lim = _exponent(kap_lim)
+    th_lim = dt_exponent(kap_lim)
     a_lim = min(rho_lim, th_lim) if th_lim > -math.inf else None
     dis = _sector_disproof(gs, sec, hq)
     if dis is not None:
@@ -140,11 +126,11 @@ def max_decay_rate_sector(
         return rates(c)[0] if consensus(c) else -math.inf
 
     def own_kap(c: _Cand) -> float:
-        return _exponent(rates(c)[1])
+        return dt_exponent(rates(c)[1])
 
     def own_alpha(c: _Cand) -> float:
         rho, kap = rates(c)
-        return min(rho, _exponent(kap))
+        return min(rho, dt_exponent(kap))
 
     def run(name: str, ct: bool, levels: Callable[[float], dict[str, float]],
             own: Callable[[_Cand], float], limit: float,
@@ -164,13 +150,13 @@ def max_decay_rate_sector(
         return bis, cert
 
     kb, kc = run("kappa", False, lambda th: {"kappa": math.exp(-2 * th)}, own_kap, th_lim,
-                 lambda c, th, s: (Fraction(0), _kappa_up(math.exp(-2 * th), s)))
+                 lambda c, th, s: (Fraction(0), kappa_up(math.exp(-2 * th), s)))
     rb, rc = run("rho_c", True, lambda th: {"rho": th}, own_rho, rho_lim,
                  lambda c, th, s: (max(Fraction(0), round_down(th * (1 - s))), Fraction(1)))
 
     def exact_alpha(c: _Cand, th: float, s: float) -> tuple[Fraction, Fraction]:
         rho, kap = rates(c)
-        return max(Fraction(0), round_down(min(rho, th) * (1 - s))), _kappa_up(
+        return max(Fraction(0), round_down(min(rho, th) * (1 - s))), kappa_up(
             max(kap, math.exp(-2 * th)), s)
 
     ab, ac = run("alpha", True, lambda th: {"rho": th, "kappa": math.exp(-2 * th)}, own_alpha,
@@ -194,7 +180,7 @@ def max_decay_rate_sector(
               f"(DT), which are in the class")
     short = [name for name, got, lim in (("rho_c", rho, rho_lim), ("alpha", alpha, a_lim or 0.0))
              if lim > 0 and got < lim * (1 - rtol)]
-    if kc is not None and _exponent(kap) < th_lim * (1 - rtol):
+    if kc is not None and dt_exponent(kap) < th_lim * (1 - rtol):
         short.append("kappa")
     if short:
         reason += (f"; {', '.join(short)} stayed more than rtol = {rtol:g} from the limit (the "

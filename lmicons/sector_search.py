@@ -42,6 +42,7 @@ from .bounds import analytic_bounds, nonlinear_protocol_bound
 from .counterexample import Counterexample
 from .cycles import check_cycle, cycle_str
 from .disproof import dt_mode_disproof, h_nec_upper, rate_disproof, spanning_tree_disproof
+from .engine import check_rtol
 from .errors import ArgumentError
 from .exact import (
     decimal_str,
@@ -405,16 +406,6 @@ def _certify_pool(bis: _Bisection, build: Callable[[_Cand, float, float], Sector
     return None, last
 
 
-def _check_rtol(rtol: float) -> float:
-    try:
-        r = float(rtol)
-    except (TypeError, ValueError):
-        raise ArgumentError(f"rtol must be a number, got {rtol!r}") from None
-    if not (0 < r < 0.5):
-        raise ArgumentError(f"rtol must be in (0, 0.5), got {rtol!r}")
-    return r
-
-
 def max_certified_h_sector(
     gs: GraphSet,
     sector: object,
@@ -445,7 +436,7 @@ def max_certified_h_sector(
     """
     t0 = time.perf_counter()
     sec = as_sector(sector)
-    rtol = _check_rtol(rtol)
+    rtol = check_rtol(rtol)
     if isinstance(max_solves, bool) or not isinstance(max_solves, int) or max_solves < 1:
         raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
     if falsify_options is not None and not isinstance(falsify_options, Mapping):
