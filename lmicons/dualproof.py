@@ -101,6 +101,7 @@ def dual_h_bound(duals: Sequence[np.ndarray], lbars: Sequence[np.ndarray]) -> fl
 
     Examples
     --------
+    >>> from lmicons.subspace import orthonormal_reduced
     >>> lbars = list(orthonormal_reduced(GraphSet.example("path-3")))   # eigenvalues 1, 3
     >>> dual_h_bound([np.diag([0.0, 1.0])], lbars) is None         # rank 1: B is singular
     True

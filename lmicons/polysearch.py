@@ -660,6 +660,10 @@ def climb_max_h(gs: GraphSet, r, *, degree: int | str = "auto", upper: float, ne
                      f"{width(best_h):.1e})")
     else:
         parts.append(f"consensus itself may hold up to h_nec = {r.h_nec:.10g}")
+    stop = r.reason.find("the counterexample search stopped at its budget")
+    if stop >= 0:   # keep what the counterexample search said of its budget
+        end = r.reason.find(";", stop)
+        parts.append(r.reason[stop:] if end < 0 else r.reason[stop:end])
     note = "; ".join(parts)
     return replace(r, verdict=Verdict.CERTIFIED, h_lo=best_h,
                    certificate=best_cert, degree=best_deg, h_hi=hi, h_hi_basis=basis,

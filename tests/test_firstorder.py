@@ -42,8 +42,9 @@ def chords8():
 @pytest.fixture(scope="module")
 def brackets(chords8):
     """The same set bracketed by both paths (rtol 1e-2 first order, 1e-6 Clarabel)."""
-    fo = lmicons.max_certified_h(chords8, rtol=1e-2, falsify=False, solver="first-order")
-    ip = lmicons.max_certified_h(chords8, rtol=1e-6, falsify=False, solver="clarabel")
+    fo = lmicons.max_certified_h(chords8, rtol=1e-2, falsify=False, solver="first-order",
+                                 degree=2)
+    ip = lmicons.max_certified_h(chords8, rtol=1e-6, falsify=False, solver="clarabel", degree=2)
     return fo, ip
 
 
