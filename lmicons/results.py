@@ -493,7 +493,7 @@ class MaxHResult:
         lines.append(f"  time                      {self.seconds:.2f} s")
         if self.certificate is not None:
             lines.append(f"  certificate               {self.certificate.method}")
-        if len(self.ladder) > 1:
+        if any(r.degree > 2 and (r.solves or r.h_lo is not None) for r in self.ladder):
             lines += ["", "  degree ladder (V of degree 2d; each rung starts from the one below):",
                       f"    {'degree':>6}  {'lifted size':>11}  {'h_lo (certified)':>16}  "
                       f"{'bracket width':>13}  {'solves':>6}  {'seconds':>7}"]
