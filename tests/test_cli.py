@@ -425,7 +425,7 @@ def test_max_h_solver_option():
     """--solver reaches the search (the certificate names the solver); a bad one is a usage
     error (exit 2)."""
     code, data, _ = run_json("max-h", "directed-switching-pair", "--quiet", "--no-falsify",
-                             "--solver", "clarabel", "--rtol", "1e-3")
+                             "--solver", "clarabel", "--rtol", "1e-3", "--degree", "2")
     assert code == 0 and "Clarabel" in data["certificate"]["provenance"]["method"]
     code, _, err = run("max-h", "directed-switching-pair", "--solver", "mosek")
     assert code == 2 and "solver" in err

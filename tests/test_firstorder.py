@@ -155,11 +155,12 @@ def test_h_fals_budget_is_anytime():
     if cex0 is not None:
         assert cex0.check().valid and cex1.h <= cex0.h
     seen = []
-    r = lmicons.max_certified_h(gs, falsify_options={"budget": 1e-6}, progress=seen.append)
+    r = lmicons.max_certified_h(gs, falsify_options={"budget": 1e-6}, progress=seen.append,
+                                degree=2)
     assert "budget" in r.reason
     assert r.h_fals is None or r.h_fals >= r.h_lo
     assert [s.index for s in seen] == [s.index for s in r.trace]
-    full = lmicons.max_certified_h(gs)
+    full = lmicons.max_certified_h(gs, degree=2)
     assert full.h_fals is not None and math.isclose(full.h_fals, 0.80612, rel_tol=1e-4)
     assert any(s.kind == "falsify" for s in full.trace)
     with pytest.raises(lmicons.ArgumentError, match="budget"):
