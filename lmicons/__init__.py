@@ -46,6 +46,7 @@ from .errors import (
     LmiconsWarning,
 )
 from .falsify import find_counterexample, find_growing_product, smallest_falsified_h
+from .families import random_graph_set
 from .graphs import GraphSet, example_names
 from .plot import plot_simulation
 from .search import max_certified_h, max_decay_rate
@@ -89,6 +90,7 @@ __all__ = [
     "max_decay_rate",
     "nonlinear_protocol_bound",
     "plot_simulation",
+    "random_graph_set",
     "simulate",
     "smallest_falsified_h",
 ]
