@@ -44,6 +44,8 @@ from .errors import (
     GraphSetError,
     LmiconsError,
     LmiconsWarning,
+    StudyError,
+    SweepError,
 )
 from .falsify import find_counterexample, find_growing_product, smallest_falsified_h
 from .families import random_graph_set
@@ -51,6 +53,7 @@ from .graphs import GraphSet, example_names
 from .plot import plot_simulation
 from .search import max_certified_h, max_decay_rate
 from .simulate import Schedule, Segment, SimulationResult, simulate
+from .study import Study, StudyRow, load_study
 from .verify import CheckResult
 
 __version__ = "0.1.0"
@@ -77,6 +80,10 @@ __all__ = [
     "SearchStep",
     "Segment",
     "SimulationResult",
+    "Study",
+    "StudyError",
+    "StudyRow",
+    "SweepError",
     "Verdict",
     "analytic_bounds",
     "certify",
@@ -86,6 +93,7 @@ __all__ = [
     "find_counterexample",
     "find_growing_product",
     "load_certificate",
+    "load_study",
     "max_certified_h",
     "max_decay_rate",
     "nonlinear_protocol_bound",

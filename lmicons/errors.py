@@ -14,6 +14,8 @@ __all__ = [
     "DimensionError",
     "ArgumentError",
     "CertificateError",
+    "StudyError",
+    "SweepError",
     "LmiconsWarning",
 ]
 
@@ -77,6 +79,32 @@ class CertificateError(LmiconsError):
     Traceback (most recent call last):
     ...
     lmicons.errors.CertificateError: certificate: missing key(s) h, rho_c, kappa, P, graph_set
+    """
+
+
+class StudyError(LmiconsError):
+    """A study file is malformed: unknown keys, bad values, unknown options, missing files.
+
+    The message is one line naming the file, the key and the value.
+
+    Examples
+    --------
+    >>> from lmicons import Study
+    >>> Study.from_dict({"task": "max-hh", "graphs": {}}, source="s.yaml")
+    Traceback (most recent call last):
+    ...
+    lmicons.errors.StudyError: s.yaml: task: 'max-hh' is not one of max-h, certify, rate, falsify
+    """
+
+
+class SweepError(LmiconsError):
+    """A sweep cannot run: its output directory is in use or unreadable, or the Dask
+    scheduler cannot be reached.
+
+    Examples
+    --------
+    >>> issubclass(SweepError, LmiconsError)
+    True
     """
 
 
