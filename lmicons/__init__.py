@@ -11,7 +11,9 @@ systems"): the network switches arbitrarily between CT modes ``dx/dt = -L_s x`` 
 * :func:`simulate` / :func:`plot_simulation` - trajectories along a schedule, the paper's
   figures with ``V`` against the certified bound;
 * :func:`analytic_bounds` - the paper's bounds and the closed forms, for comparison;
-* :func:`check` / :func:`load_certificate` - re-prove a certificate with no solver.
+* :func:`check` / :func:`load_certificate` - re-prove a certificate with no solver;
+* :func:`run_sweep` / :func:`load_study` / :func:`random_graph_set` - studies over many
+  graph sets on Dask, resumable, with a summary by ``(n, m)``.
 
 Examples
 --------
@@ -54,6 +56,7 @@ from .plot import plot_simulation
 from .search import max_certified_h, max_decay_rate
 from .simulate import Schedule, Segment, SimulationResult, simulate
 from .study import Study, StudyRow, load_study
+from .sweep import SweepResult, read_table, run_sweep, sweep_report
 from .verify import CheckResult
 
 __version__ = "0.1.0"
@@ -84,6 +87,7 @@ __all__ = [
     "StudyError",
     "StudyRow",
     "SweepError",
+    "SweepResult",
     "Verdict",
     "analytic_bounds",
     "certify",
@@ -99,6 +103,9 @@ __all__ = [
     "nonlinear_protocol_bound",
     "plot_simulation",
     "random_graph_set",
+    "read_table",
+    "run_sweep",
     "simulate",
     "smallest_falsified_h",
+    "sweep_report",
 ]

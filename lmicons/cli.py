@@ -22,6 +22,7 @@ from .errors import LmiconsError, LmiconsWarning
 from .falsify import find_counterexample
 from .graphs import GraphSet, example_names, example_path
 from .search import max_certified_h, max_decay_rate
+from .sweep import cli_sweep
 
 EXIT = {Verdict.CERTIFIED: 0, Verdict.DISPROVED: 1, Verdict.INCONCLUSIVE: 3}
 USAGE_ERROR = 2
@@ -219,6 +220,10 @@ def _cmd_check(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return 0 if res.valid else 1
 
 
+def _cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    return cli_sweep(args, out, err)
+
+
 def _cmd_examples(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     rows = []
     for name in example_names():
@@ -241,7 +246,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``lmicons`` command.
 
     Subcommands ``bounds``, ``certify``, ``max-h``, ``falsify``, ``simulate``, ``rate``,
-    ``check`` and ``examples``; each
+    ``check``, ``sweep`` and ``examples``; each
     sets ``func`` to its handler, which :func:`main` calls.
 
     Returns
@@ -358,6 +363,32 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("certificate", metavar="CERT")
     common(sp)
     sp.set_defaults(func=_cmd_check)
+
+    sp = sub.add_parser(
+        "sweep", help="run a study over many graph sets on Dask (resumable), or --report",
+        description="Run a study file (YAML/JSON: task, h, options, graphs) with one Dask "
+                    "task per graph set, on a local cluster of K worker processes or on an "
+                    "existing Dask cluster. Every finished row is recorded in DIR/rows.jsonl; "
+                    "rerunning resumes. Writes DIR/results.parquet, DIR/certificates/ and "
+                    "DIR/summary.png. Exit codes: 0 all rows done, 1 some rows failed, "
+                    "130 interrupted, 2 usage or input error.")
+    sp.add_argument("study", nargs="?", metavar="STUDY", help="study file (YAML or JSON)")
+    sp.add_argument("--out", metavar="DIR", help="output directory (resumed if it exists)")
+    sp.add_argument("--workers", type=_positive_int, metavar="K",
+                    help="worker processes of the local cluster (default: cores)")
+    sp.add_argument("--scheduler", metavar="ADDRESS",
+                    help="submit to a running Dask scheduler (tcp://host:port) instead")
+    sp.add_argument("--report", metavar="DIR",
+                    help="redraw the summary table and figure of DIR from its table alone")
+    sp.add_argument("--retry-errors", action="store_true",
+                    help="compute rows recorded with an error again")
+    sp.add_argument("--memory-limit", metavar="SIZE", default=None,
+                    help="memory per local worker, e.g. 2GiB (default: Dask's share)")
+    sp.add_argument("--timeout", type=float, default=30.0, metavar="SECONDS",
+                    help="wait this long for the scheduler (30)")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    common(sp)
+    sp.set_defaults(func=_cmd_sweep)
 
     sp = sub.add_parser("examples", help="list the built-in example graph sets")
     common(sp)

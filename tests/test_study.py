@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import io
 import json
 import re
 from fractions import Fraction
@@ -17,6 +18,7 @@ from hypothesis import strategies as st
 
 import lmicons
 from lmicons import ArgumentError, GraphSet, StudyError, load_study, random_graph_set
+from lmicons.cli import main
 from lmicons.study import TASKS, row_id
 
 FAMILIES = ("random-directed", "random-undirected", "relabelled-copies")
@@ -288,7 +290,7 @@ def study_dir(tmp_path):
 def test_bad_study_files_give_one_line_errors_naming_file_key_and_value(study_dir, text,
                                                                        message):
     """Each bad study is a StudyError whose one-line message starts with the file and
-    names the key and the value."""
+    names the key and the value; the CLI prints it on one line and exits 2."""
     path = study_dir / "study.yaml"
     path.write_text(text)
     with pytest.raises(StudyError) as info:
@@ -296,6 +298,10 @@ def test_bad_study_files_give_one_line_errors_naming_file_key_and_value(study_di
     msg = str(info.value)
     assert "\n" not in msg and msg.startswith(str(path)), msg
     assert message in msg, msg
+    out, err = io.StringIO(), io.StringIO()
+    code = main(["sweep", str(path), "--out", str(study_dir / "out")], stdout=out, stderr=err)
+    assert code == 2 and err.getvalue().count("\n") == 1 and message in err.getvalue()
+    assert out.getvalue() == "" and not (study_dir / "out").exists()
 
 
 def test_options_are_checked_against_the_current_signature(monkeypatch):

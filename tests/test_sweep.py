@@ -1,0 +1,387 @@
+"""lmicons sweep: a study on a Dask LocalCluster of 2 worker processes, faults and resume.
+
+One module-scoped cluster (2 worker processes, loopback only, no dashboard) carries the
+test hooks of lmicons.sweep.TEST_HOOK in its workers' environment: the first task kills its
+worker process once (the scheduler must run it again), one graph set's task raises, and every
+task start is traced to a file, so the tests can count what was computed.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import time
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+
+import lmicons
+from lmicons import GraphSet, SweepError, random_graph_set, read_table, run_sweep
+from lmicons.cli import main
+from lmicons.sweep import COLUMNS, TEST_HOOK, _RowLog
+
+distributed = pytest.importorskip("distributed")
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDY = """\
+name: small-directed
+task: max-h
+options: {rtol: 1.0e-4}
+graphs:
+  family: random-directed
+  n: [3, 4, 5]
+  m: 2
+  p: 0.5
+  weights: [1, 2]
+  seeds: 7
+"""
+RAISES = "random-directed-n4-m2-s5"
+CRASHES = "crashes-every-worker"
+
+
+def run(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    code = main(list(argv), stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def hooks(tmp_path_factory):
+    d = tmp_path_factory.mktemp("hooks")
+    return {"crash_once": str(d / "crashed"), "raise_for": [RAISES], "crash_for": [CRASHES],
+            "trace": str(d / "trace")}
+
+
+@pytest.fixture(scope="module")
+def cluster(hooks):
+    """A LocalCluster of 2 worker processes whose workers run the test hooks."""
+    c = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                 dashboard_address=None, host="127.0.0.1",
+                                 memory_limit="2GiB", silence_logs=logging.ERROR,
+                                 env={TEST_HOOK: json.dumps(hooks)},
+                                 scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
+    yield c
+    c.close()
+
+
+def traced(hooks):
+    p = Path(hooks["trace"])
+    return p.read_text().split() if p.exists() else []
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory, cluster, hooks):
+    d = tmp_path_factory.mktemp("sweep")
+    (d / "study.yaml").write_text(STUDY)
+    study = lmicons.load_study(d / "study.yaml")
+    res = run_sweep(study, d / "out", scheduler=cluster.scheduler_address)
+    return study, res, d / "out", traced(hooks)
+
+
+def rebuild(row):
+    """The graph set of a row from its family parameters and seed alone."""
+    return random_graph_set(row["family"], row["n"], row["m"], p=row["p_exact"],
+                            weights=row["weights"].split(","), seed=row["seed"])
+
+
+# ---------------------------------------------------------------------------- the sweep
+def test_sweep_records_every_row_once_in_the_table(swept):
+    study, res, out, _ = swept
+    rows = read_table(out)
+    assert [r["id"] for r in rows] == [r.id for r in study.rows]
+    assert res.complete and res.rows == res.done == len(study.rows) == 21
+    assert res.computed == 21 and res.skipped == 0 and res.failed == 1
+    lines = (out / "rows.jsonl").read_text().splitlines()
+    assert sorted(json.loads(x)["id"] for x in lines) == sorted(r.id for r in study.rows)
+    assert set(rows[0]) == {c for c, _ in COLUMNS}
+    assert (out / "summary.png").stat().st_size > 0
+
+
+def test_rows_match_direct_api_calls(swept):
+    """Every row's verdict, h_nec, h_lo and h_fals agree with max_certified_h called here
+    on the graph set rebuilt from (family, parameters, seed)."""
+    study, _, out, _ = swept
+    for row in read_table(out):
+        if row["status"] != "ok":
+            continue
+        gs = rebuild(row)
+        assert gs.name == row["name"]
+        r = lmicons.max_certified_h(gs, rtol=1e-4)
+        assert row["verdict"] == r.verdict.name
+        assert row["h_nec"] == pytest.approx(r.h_nec, rel=1e-12)
+        assert row["h_lo"] == pytest.approx(r.h_lo, rel=2e-4)
+        assert row["h_lo"] <= row["h_nec"] * (1 + 1e-9)
+        assert row["h_lo_over_h_nec"] == pytest.approx(row["h_lo"] / row["h_nec"])
+        assert (row["h_fals"] is None) == (r.h_fals is None)
+        if r.h_fals is not None:
+            assert row["h_fals"] == pytest.approx(r.h_fals, rel=2e-3)
+            assert row["h_lo"] <= row["h_fals"]
+            assert row["bracket_width"] == pytest.approx(
+                (row["h_fals"] - row["h_lo"]) / row["h_fals"])
+
+
+def test_every_saved_certificate_and_counterexample_passes_check(swept):
+    """The files named in the rows re-prove exactly, for the row's own graph set and h."""
+    _, _, out, _ = swept
+    n_cert = n_cex = 0
+    for row in read_table(out):
+        if row["status"] != "ok":
+            assert row["certificate"] is None
+            continue
+        cert_path = out / row["certificate"]
+        assert lmicons.check(cert_path).valid
+        cert = lmicons.load_certificate(cert_path)
+        assert cert.graph_set == rebuild(row)
+        assert cert.h == Fraction(row["h_lo_exact"]) and cert.rho_c == 0 and cert.kappa == 1
+        n_cert += 1
+        if row["counterexample"] is not None:
+            cex = lmicons.load_certificate(out / row["counterexample"])
+            assert cex.check().valid and cex.graph_set == cert.graph_set
+            assert cex.h == Fraction(row["h_fals_exact"])
+            n_cex += 1
+    assert n_cert == 20 and n_cex >= 1
+    code, text, _ = run("check", str(out / "certificates" / f"{read_table(out)[0]['id']}.json"))
+    assert code == 0 and text.startswith("VALID")
+
+
+def test_a_task_that_raises_becomes_a_row_with_its_error(swept):
+    _, res, out, _ = swept
+    bad = [r for r in read_table(out) if r["status"] == "error"]
+    assert [r["name"] for r in bad] == [RAISES]
+    assert bad[0]["error"].startswith("RuntimeError: test hook") and bad[0]["verdict"] is None
+    assert "Traceback" in bad[0]["traceback"]
+    assert res.verdicts == {"CERTIFIED": 20, "ERROR": 1}
+
+
+def test_a_worker_killed_during_a_task_still_yields_its_row(swept, hooks):
+    """The first task killed its worker process (os._exit) once; Dask ran it again."""
+    study, _, out, trace = swept
+    crashed = Path(hooks["crash_once"]).read_text()
+    assert crashed in {r.id for r in study.rows}
+    assert trace.count(crashed) == 2  # the attempt that died, and the retry
+    assert all(trace.count(r.id) == 1 for r in study.rows if r.id != crashed)
+    row = next(r for r in read_table(out) if r["id"] == crashed)
+    assert row["status"] == "ok" and row["verdict"] == "CERTIFIED"
+    assert lmicons.check(out / row["certificate"]).valid
+
+
+def test_a_second_run_computes_nothing(swept, cluster, hooks):
+    study, _, out, trace = swept
+    before = (out / "rows.jsonl").read_bytes()
+    res = run_sweep(study, out, scheduler=cluster.scheduler_address)
+    assert res.computed == 0 and res.skipped == 21 and res.complete
+    assert traced(hooks) == trace  # no task started on any worker
+    assert (out / "rows.jsonl").read_bytes() == before
+    # retry_errors recomputes exactly the failed row; the table still has it once
+    res = run_sweep(study, out, scheduler=cluster.scheduler_address, retry_errors=True)
+    bad = next(r.id for r in study.rows if r.graph_set.name == RAISES)
+    assert res.computed == 1 and traced(hooks) == trace + [bad]
+    ids = [r["id"] for r in read_table(out)]
+    assert sorted(ids) == sorted(r.id for r in study.rows) and len(set(ids)) == 21
+
+
+def test_report_redraws_table_and_figure_from_the_table_alone(swept, tmp_path):
+    """--report on a directory holding only results.parquet prints the (n, m) table; its
+    medians and worst values match the table's rows (statistics.median)."""
+    _, _, out, _ = swept
+    (tmp_path / "results.parquet").write_bytes((out / "results.parquet").read_bytes())
+    code, text, err = run("sweep", "--report", str(tmp_path))
+    assert code == 1 and err == ""  # one row of the table failed
+    assert (tmp_path / "summary.png").stat().st_size > 0
+    code, d, _ = run("sweep", "--report", str(tmp_path), "--json")
+    summary = json.loads(d)["summary"]
+    rows = read_table(tmp_path)
+    assert [(s["n"], s["m"]) for s in summary] == [(3, 2), (4, 2), (5, 2)]
+    for s in summary:
+        group = [r for r in rows if r["n"] == s["n"]]
+        ok = [r for r in group if r["status"] == "ok"]
+        ratios = [r["h_lo"] / r["h_nec"] for r in ok]
+        assert s["rows"] == len(group) == 7 and s["failed"] == len(group) - len(ok)
+        assert s["ratio_median"] == pytest.approx(statistics.median(ratios))
+        assert s["ratio_worst"] == pytest.approx(min(ratios))
+        assert s["bracket_worst"] == pytest.approx(max(r["bracket_width"] for r in ok))
+        assert s["seconds_median"] == pytest.approx(statistics.median(
+            r["seconds"] for r in ok))
+        line = next(x for x in text.splitlines() if x.split()[:2] == [str(s["n"]), "2"])
+        assert f"{s['ratio_median']:.6f}" in line and f" {s['rows']} " in line
+
+
+def test_other_tasks_and_graph_files_on_the_cluster(cluster, tmp_path):
+    """task rate on files rows and task certify on a family: rows equal direct calls,
+    the rate certificates re-check with the row's rates."""
+    (tmp_path / "g").mkdir()
+    for name in ("path-3", "paper-example-2", "directed-switching-pair"):
+        (tmp_path / "g" / f"{name}.json").write_text(
+            json.dumps(GraphSet.example(name).to_dict()))
+    (tmp_path / "rate.yaml").write_text("task: rate\nh: 0.3\noptions: {rtol: 1.0e-4}\n"
+                                        "graphs: {files: 'g/*.json'}\n")
+    res = run_sweep(tmp_path / "rate.yaml", tmp_path / "rate",
+                    scheduler=cluster.scheduler_address)
+    assert res.complete and res.failed == 0
+    for row in read_table(tmp_path / "rate"):
+        assert row["source"] == f"g/{row['name']}.json"
+        gs = GraphSet.load(tmp_path / row["source"])
+        r = lmicons.max_decay_rate(gs, "0.3", rtol=1e-4)
+        assert row["verdict"] == r.verdict.name and row["family"] == "files"
+        assert row["alpha"] == pytest.approx(r.alpha, rel=1e-3)
+        cert = lmicons.load_certificate(tmp_path / "rate" / row["certificate"])
+        assert cert.check().valid and float(cert.kappa) >= row["kappa"] * (1 - 1e-12)
+        for kind in ("rho_c_certificate", "kappa_certificate"):
+            assert lmicons.check(tmp_path / "rate" / row[kind]).valid
+    (tmp_path / "cert.yaml").write_text(
+        "task: certify\nh: 0.45\ngraphs: {family: relabelled-copies, n: [3, 4], m: 3, "
+        "p: 0.4, seeds: 2}\n")
+    res = run_sweep(tmp_path / "cert.yaml", tmp_path / "cert",
+                    scheduler=cluster.scheduler_address)
+    assert res.complete and sum(res.verdicts.values()) == 4
+    for row in read_table(tmp_path / "cert"):
+        r = lmicons.certify(rebuild(row), "0.45")
+        assert row["verdict"] == r.verdict.name and row["h_exact"] == "9/20"
+        if row["certificate"]:
+            assert lmicons.check(tmp_path / "cert" / row["certificate"]).valid
+        if row["counterexample"]:
+            assert lmicons.check(tmp_path / "cert" / row["counterexample"]).valid
+
+
+def test_a_task_that_kills_every_worker_becomes_an_error_row(swept, cluster, tmp_path):
+    """With no retries left (allowed-failures 0 here) Dask gives up on a task whose worker
+    dies (KilledWorker): its row records the error, the other rows are computed."""
+    (tmp_path / "g").mkdir()
+    for name, new in (("path-3", CRASHES), ("star-5", "star-5")):
+        d = GraphSet.example(name).to_dict()
+        (tmp_path / "g" / f"{new}.json").write_text(json.dumps({**d, "name": new}))
+    (tmp_path / "s.yaml").write_text("task: max-h\ngraphs: {files: 'g/*.json'}\n")
+
+    def allow(n):
+        def set_it(dask_scheduler):
+            old, dask_scheduler.allowed_failures = dask_scheduler.allowed_failures, n
+            return old
+        return set_it
+
+    with distributed.Client(cluster, set_as_default=False) as client:
+        old = client.run_on_scheduler(allow(0))
+        try:
+            res = run_sweep(tmp_path / "s.yaml", tmp_path / "out",
+                            scheduler=cluster.scheduler_address)
+        finally:
+            client.run_on_scheduler(allow(old))
+    rows = {r["name"]: r for r in read_table(tmp_path / "out")}
+    assert res.complete and res.failed == 1
+    assert rows[CRASHES]["status"] == "error" and "KilledWorker" in rows[CRASHES]["error"]
+    assert "died repeatedly" in rows[CRASHES]["error"]
+    assert rows["star-5"]["status"] == "ok" and rows["star-5"]["verdict"] == "CERTIFIED"
+
+
+# ---------------------------------------------------------------------------- faults
+KILL_STUDY = """\
+name: kill-me
+task: max-h
+graphs: {family: random-undirected, n: [3, 4, 5], m: [1, 2], p: 0.6, seeds: 2}
+"""
+
+
+def wait_for_lines(path: Path, k: int, proc: subprocess.Popen, limit: float = 60) -> int:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < limit:
+        if path.exists():
+            n = path.read_bytes().count(b"\n")
+            if n >= k:
+                return n
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.02)
+    raise AssertionError(f"{path}: fewer than {k} rows after {limit} s")
+
+
+def test_interrupted_and_killed_sweeps_resume_with_every_row_exactly_once(tmp_path):
+    """The CLI on its default LocalCluster (1 worker here): Ctrl-C to the whole process group
+    after 3 rows stops cleanly (exit 130, no traceback, rows kept); a rerun SIGKILLed after
+    more rows, plus a line cut short, loses only rows in flight; the final run computes
+    exactly the missing rows and every row is recorded once."""
+    (tmp_path / "kill.yaml").write_text(KILL_STUDY)
+    study = lmicons.load_study(tmp_path / "kill.yaml")
+    out = tmp_path / "out"
+    log = out / "rows.jsonl"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), **{TEST_HOOK: json.dumps({"delay": 0.25})})
+    cmd = [sys.executable, "-m", "lmicons.cli", "sweep", str(tmp_path / "kill.yaml"),
+           "--out", str(out), "--workers", "1", "--memory-limit", "2GiB"]
+
+    p = subprocess.Popen(cmd, env=env, start_new_session=True, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    wait_for_lines(log, 3, p)
+    os.killpg(p.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
+    text, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and "interrupted" in err
+    assert text.startswith("INTERRUPTED") and "rerun the same command" in text
+    first = [json.loads(x)["id"] for x in log.read_text().splitlines()]
+    assert 3 <= len(first) < 12
+    assert [r["id"] for r in read_table(out)] == [r.id for r in study.rows if r.id in first]
+
+    p = subprocess.Popen(cmd, env=env, start_new_session=True, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    wait_for_lines(log, len(first) + 2, p)
+    os.killpg(p.pid, signal.SIGKILL)  # the sweep process and its workers
+    p.wait(timeout=30)
+    second = [json.loads(x)["id"] for x in log.read_text().splitlines()]
+    assert second[:len(first)] == first and len(set(second)) == len(second) < 12
+    with open(log, "ab") as f:  # a line cut short by a kill mid-write
+        f.write(b'{"id": "' + study.rows[-1].id.encode() + b'", "stat')
+
+    res = run_sweep(study, out, workers=1, memory_limit="2GiB")
+    assert res.complete and res.failed == 0
+    assert res.computed == 12 - len(second) and res.skipped == len(second)
+    final = [json.loads(x)["id"] for x in log.read_text().splitlines()]
+    assert sorted(final) == sorted(r.id for r in study.rows)  # each row exactly once
+    assert [r["id"] for r in read_table(out)] == [r.id for r in study.rows]
+
+
+def test_row_log_drops_a_cut_line_and_keeps_the_rest(tmp_path):
+    path = tmp_path / "rows.jsonl"
+    path.write_bytes(b'{"id": "a", "status": "ok"}\n{"id": "b", "status": "error"}\n'
+                     b'{"id": "a", "status": "ok", "x": 1}\n{"id": "c", "sta')
+    log = _RowLog(path)
+    assert sorted(log.rows) == ["a", "b"] and log.rows["a"]["x"] == 1 and log.dropped == 1
+    log.append({"id": "c", "status": "ok"})
+    log.close()
+    assert [json.loads(x)["id"] for x in path.read_text().splitlines()] == ["a", "b", "a", "c"]
+
+
+# ---------------------------------------------------------------------------- usage
+def test_cli_usage_errors_are_one_line_exit_2(tmp_path):
+    (tmp_path / "s.yaml").write_text(KILL_STUDY)
+    cases = [
+        (["sweep"], "give a study file and --out DIR"),
+        (["sweep", str(tmp_path / "s.yaml")], "give a study file and --out DIR"),
+        (["sweep", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--workers", "2",
+          "--scheduler", "tcp://127.0.0.1:1"], "either workers"),
+        (["sweep", str(tmp_path / "s.yaml"), "--report", str(tmp_path)], "give no STUDY"),
+        (["sweep", "--report", str(tmp_path / "nothing")], "no results table"),
+        (["sweep", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "o")],
+         "No such file"),
+        (["sweep", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "s.yaml")],
+         "exists and is not a directory"),
+        (["sweep", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--scheduler",
+          "tcp://127.0.0.1:1", "--timeout", "0.5"], "cannot reach the Dask scheduler"),
+    ]
+    for argv, message in cases:
+        code, out, err = run(*argv)
+        assert code == 2 and out == "", (argv, err)
+        assert err.count("\n") == 1 and message in err, (argv, err)
+
+
+def test_a_directory_in_use_by_another_sweep_is_refused(tmp_path):
+    import fcntl
+
+    (tmp_path / "s.yaml").write_text(KILL_STUDY)
+    (tmp_path / "o").mkdir()
+    with open(tmp_path / "o" / ".lock", "a+") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        with pytest.raises(SweepError, match="another lmicons sweep is writing"):
+            run_sweep(tmp_path / "s.yaml", tmp_path / "o", workers=1)
