@@ -221,7 +221,7 @@ def plot_summary(summary: Sequence[Mapping[str, Any]], task: str, path: str | Pa
         ax.set_ylim(-0.05, 1.05)
     ax.set_xticks(sorted({s["n"] for s in summary}))
     ax.grid(True, alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize="small", ncol=2 if len({s["m"] for s in summary}) > 1 else 1)
     if title:
         ax.set_title(title)
     path = Path(path)

@@ -291,9 +291,12 @@ def _locked(out: Path) -> Iterator[None]:
     with open(out / ".lock", "a+") as f:
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
+        except BlockingIOError:
             raise SweepError(f"{out}: another lmicons sweep is writing to this directory") \
                 from None
+        except OSError:  # a file system without locks: go on unlocked
+            yield
+            return
         try:
             yield
         finally:
@@ -451,6 +454,8 @@ class SweepResult:
         Tasks the cluster lost (cancelled from outside); the next run computes them.
     cluster : str
     seconds : float
+    report : bool
+        Made by :func:`sweep_report` from the table alone (nothing was run).
 
     Examples
     --------
@@ -476,6 +481,7 @@ class SweepResult:
     lost: int = 0
     cluster: str = ""
     seconds: float = 0.0
+    report: bool = False
 
     @property
     def complete(self) -> bool:
@@ -488,24 +494,29 @@ class SweepResult:
                 "failed": self.failed, "computed": self.computed, "skipped": self.skipped,
                 "verdicts": dict(self.verdicts), "complete": self.complete,
                 "interrupted": self.interrupted, "lost": self.lost, "cluster": self.cluster,
-                "seconds": self.seconds, "summary": [dict(s) for s in self.summary]}
+                "seconds": self.seconds, "report": self.report,
+                "summary": [dict(s) for s in self.summary]}
 
     def __str__(self) -> str:
-        state = ("INTERRUPTED" if self.interrupted else
+        state = ("REPORT" if self.report else "INTERRUPTED" if self.interrupted else
                  "COMPLETE" if self.complete else "INCOMPLETE")
         counts = ", ".join(f"{v} {k}" for k, v in sorted(self.verdicts.items())) or "none"
-        lines = [f"{state}: study {self.study!r} (task {self.task}), {self.done}/{self.rows} "
-                 f"rows recorded, {self.failed} failed", "",
-                 f"  this run    {self.computed} computed, {self.skipped} already recorded"
-                 + (f", {self.seconds:.1f} s" if self.computed else "")
-                 + (f" on {self.cluster}" if self.cluster else ""),
-                 f"  verdicts    {counts}"]
+        if self.report:
+            lines = [f"{state}: study {self.study!r} (task {self.task}), {self.done} rows in "
+                     f"the table, {self.failed} failed", ""]
+        else:
+            lines = [f"{state}: study {self.study!r} (task {self.task}), {self.done}/"
+                     f"{self.rows} rows recorded, {self.failed} failed", "",
+                     f"  this run    {self.computed} computed, {self.skipped} already "
+                     "recorded" + (f", {self.seconds:.1f} s" if self.computed else "")
+                     + (f" on {self.cluster}" if self.cluster else "")]
+        lines.append(f"  verdicts    {counts}")
         if self.lost:
             lines.append(f"  lost        {self.lost} tasks lost by the cluster (rerun)")
         lines.append(f"  table       {self.table}")
         if self.figure:
             lines.append(f"  figure      {self.figure}")
-        if self.interrupted or not self.complete:
+        if not self.report and (self.interrupted or not self.complete):
             lines.append("  rerun the same command to compute the missing rows")
         if self.summary:
             lines += ["", summary_table(self.summary, self.task)]
@@ -788,7 +799,8 @@ def sweep_report(out: str | Path) -> SweepResult:
     if not rows:
         raise SweepError(f"{out / 'results.parquet'}: the table has no rows")
     name, task = rows[0].get("study") or out.name, rows[0]["task"]
-    return _result(name, task, out, rows, len(rows), computed=0, skipped=len(rows))
+    return _result(name, task, out, rows, len(rows), computed=0, skipped=len(rows),
+                   report=True)
 
 
 # ---------------------------------------------------------------------------- CLI

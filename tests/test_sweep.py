@@ -194,6 +194,8 @@ def test_report_redraws_table_and_figure_from_the_table_alone(swept, tmp_path):
     (tmp_path / "results.parquet").write_bytes((out / "results.parquet").read_bytes())
     code, text, err = run("sweep", "--report", str(tmp_path))
     assert code == 1 and err == ""  # one row of the table failed
+    assert text.startswith("REPORT: study 'small-directed' (task max-h), 21 rows in the table, "
+                           "1 failed")
     assert (tmp_path / "summary.png").stat().st_size > 0
     code, d, _ = run("sweep", "--report", str(tmp_path), "--json")
     summary = json.loads(d)["summary"]
