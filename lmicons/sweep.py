@@ -659,6 +659,24 @@ def run_sweep(
         Both ``workers`` and ``scheduler`` given, ``out`` is a file or in use by another
         sweep, or the scheduler cannot be reached.
 
+    Examples
+    --------
+    On a cluster of threads in this process (the default is ``workers`` processes):
+
+    >>> import tempfile
+    >>> from distributed import LocalCluster
+    >>> from lmicons import Study
+    >>> study = Study.from_dict({"task": "max-h", "graphs": {
+    ...     "family": "random-undirected", "n": [3, 4], "m": 2, "p": 0.5, "seeds": 2}})
+    >>> out = tempfile.mkdtemp()
+    >>> with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as c:
+    ...     r = run_sweep(study, out, scheduler=c.scheduler_address)
+    ...     again = run_sweep(study, out, scheduler=c.scheduler_address)
+    >>> r.complete, r.computed, r.verdicts, again.computed, again.skipped
+    (True, 4, {'CERTIFIED': 4}, 0, 4)
+    >>> [(s["n"], s["rows"], round(s["ratio_worst"], 6)) for s in r.summary]  # P = I
+    [(3, 2, 1.0), (4, 2, 1.0)]
+
     Notes
     -----
     Ctrl-C (KeyboardInterrupt) cancels the pending tasks, closes the cluster, writes the
