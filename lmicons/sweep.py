@@ -691,6 +691,17 @@ def run_sweep(
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise SweepError(f"workers must be an integer >= 1, got {workers!r}")
+    if memory_limit is not None and memory_limit != "auto":
+        from dask.utils import parse_bytes  # noqa: PLC0415
+
+        try:
+            if parse_bytes(memory_limit) <= 0:
+                raise ValueError
+        except (ValueError, TypeError):
+            raise SweepError(f"memory limit must be a size such as '2GiB', got "
+                             f"{memory_limit!r}") from None
+    if not (isinstance(timeout, (int, float)) and timeout > 0):
+        raise SweepError(f"timeout must be a number of seconds > 0, got {timeout!r}")
     if not isinstance(study, Study):
         study = load_study(study)
     out = Path(out)

@@ -371,6 +371,10 @@ def test_cli_usage_errors_are_one_line_exit_2(tmp_path):
          "exists and is not a directory"),
         (["sweep", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--scheduler",
           "tcp://127.0.0.1:1", "--timeout", "0.5"], "cannot reach the Dask scheduler"),
+        (["sweep", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--memory-limit",
+          "lots"], "memory limit must be a size such as '2GiB', got 'lots'"),
+        (["sweep", str(tmp_path / "s.yaml"), "--out", str(tmp_path / "o"), "--timeout", "0"],
+         "timeout must be a number of seconds > 0"),
     ]
     for argv, message in cases:
         code, out, err = run(*argv)
