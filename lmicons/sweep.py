@@ -46,6 +46,7 @@ import traceback
 import warnings
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -149,6 +150,28 @@ def _fields(task: str, r: Any, gs: GraphSet) -> tuple[dict[str, Any], dict[str, 
     return f, files
 
 
+def _rebuild(d: Mapping[str, Any]) -> GraphSet:
+    """The graph set of :meth:`GraphSet.to_dict` (exact strings), rebuilt on a worker.
+
+    The constructor's checks run as usual; equal strings share one Fraction, which makes
+    this several times faster than :meth:`GraphSet.from_dict` for large sets (most entries
+    are ``"0"``).
+    """
+    memo: dict[str, Fraction] = {}
+
+    def q(text: str) -> Fraction:
+        v = memo.get(text)
+        if v is None:
+            v = memo[text] = Fraction(text)
+        return v
+
+    graphs = d["graphs"]
+    adjacency = tuple(tuple(tuple(q(x) for x in row) for row in g["adjacency"])
+                      for g in graphs.values())
+    return GraphSet(adjacency, tuple(graphs), tuple(d["nodes"]), name=d["name"],
+                    directed=d["directed"], description=d.get("description", ""))
+
+
 def _hook(spec: Mapping[str, Any]) -> None:
     """The test hooks of :data:`TEST_HOOK` (no-op unless it is set)."""
     raw = os.environ.get(TEST_HOOK)
@@ -208,7 +231,7 @@ def run_task(spec: Mapping[str, Any]) -> dict[str, Any]:
     files: dict[str, Any] = {}
     try:
         _hook(spec)
-        gs = GraphSet.from_dict(spec["graph_set"], source=f"row {spec['id']}")
+        gs = _rebuild(spec["graph_set"])
         args = (gs,) if spec["h"] is None else (gs, spec["h"])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -787,7 +810,9 @@ def _record(out: Path, log: _RowLog, row: Any, meta: Mapping[str, Any],
     for kind, data in res["files"].items():
         fname = f"{row.id}.json" if kind == "certificate" else \
             f"{row.id}-{kind.replace('_certificate', '')}.json"
-        _atomic_write(out / "certificates" / fname, dumps(data).encode())
+        # compact JSON: the pretty form of Certificate.save costs 20x more at n = 60
+        _atomic_write(out / "certificates" / fname,
+                      (json.dumps(data, separators=(",", ":")) + "\n").encode())
         rec[kind] = f"certificates/{fname}"
     rec["finished"] = _now()
     log.append(rec)

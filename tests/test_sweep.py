@@ -25,7 +25,7 @@ import pytest
 import lmicons
 from lmicons import GraphSet, SweepError, random_graph_set, read_table, run_sweep
 from lmicons.cli import main
-from lmicons.sweep import COLUMNS, TEST_HOOK, _RowLog
+from lmicons.sweep import COLUMNS, TEST_HOOK, _rebuild, _RowLog
 
 distributed = pytest.importorskip("distributed")
 
@@ -353,6 +353,20 @@ def test_row_log_drops_a_cut_line_and_keeps_the_rest(tmp_path):
     log.append({"id": "c", "status": "ok"})
     log.close()
     assert [json.loads(x)["id"] for x in path.read_text().splitlines()] == ["a", "b", "a", "c"]
+
+
+@pytest.mark.parametrize("name", ["paper-example-2", "directed-switching-pair", "two-leaders",
+                                  "leader-chain-4"])
+def test_workers_rebuild_graph_sets_exactly(name):
+    """The worker's fast rebuild of GraphSet.to_dict() equals the set (weights, names, agent
+    labels, directedness, description) and GraphSet.from_dict of the same dictionary."""
+    for gs in (GraphSet.example(name),
+               random_graph_set("random-undirected", 9, 2, p="1/3", weights=["1/2", 3], seed=4),
+               random_graph_set("relabelled-copies", 7, 3, p=0.4, seed=1)):
+        back = _rebuild(gs.to_dict())
+        assert back == gs == GraphSet.from_dict(gs.to_dict())
+        assert (back.directed, back.description) == (gs.directed, gs.description)
+        assert all(isinstance(w, Fraction) for A in back.adjacency for r in A for w in r)
 
 
 # ---------------------------------------------------------------------------- usage
