@@ -13,7 +13,8 @@ Each round runs, in a rotating order (the machine is shared: rotating spreads a 
 load over all three):
 
 * **plain loop** - ``max_certified_h(gs)`` for every row in this process (after one untimed
-  warm-up call), each call timed;
+  warm-up call), each call timed, on a fresh copy of the graph set (a ``GraphSet`` caches its
+  spectra, so reusing the study's objects would make later rounds faster);
 * **sweep, 1 worker** and **sweep, 2 workers** - ``run_sweep`` into a fresh directory on a
   fresh ``LocalCluster``; the progress stream is timestamped, so every row's arrival is known.
   Reported: the end-to-end wall time (cluster start, the workers' imports, the tasks, the
@@ -30,8 +31,9 @@ From each round:
   runner adds to a call: shipping the task and the result, rebuilding the graph set, the
   certificate files, the fsync-ed row, and computing in a worker process rather than here;
   and, separately, the steady-state time minus the API calls' own time on the worker (the
-  ``seconds`` column), per row - the runner's work alone. The fixed cost (cluster start and
-  the workers' first imports, up to the first row) is reported apart.
+  ``seconds`` column), per row - the runner's work alone; and the ratio of the API calls'
+  time in the worker to the loop's. The fixed cost (cluster start and the workers' first
+  imports, up to the first row) is reported apart.
 
 The medians over the rounds are the results. The loop runs with one BLAS/OpenMP thread, as
 Dask's nanny sets for its workers. The load average is recorded before every phase.
@@ -106,8 +108,10 @@ def loop(study: lmicons.Study) -> dict:
     verdicts: dict[str, str] = {}
     t0 = time.perf_counter()
     for row in study.rows:
+        # a fresh copy: a GraphSet caches its spectra, and the workers start from a dict too
+        gs = lmicons.GraphSet.from_dict(row.graph_set.to_dict())
         t = time.perf_counter()
-        r = lmicons.max_certified_h(row.graph_set)
+        r = lmicons.max_certified_h(gs)
         times[row.id] = time.perf_counter() - t
         verdicts[row.id] = r.verdict.name
     return {"wall": time.perf_counter() - t0, "times": times, "verdicts": verdicts}
@@ -143,7 +147,8 @@ def main() -> None:
         later = one["order"][1:]  # every row but the first to arrive
         rnd = {
             "order": names[k % 3:] + names[:k % 3], "load_1min": loads,
-            "loop_wall": lp["wall"], "loop_median": statistics.median(lp["times"].values()),
+            "loop_wall": lp["wall"], "loop_calls": sum(lp["times"].values()),
+            "loop_median": statistics.median(lp["times"].values()),
             "loop_max": max(lp["times"].values()),
             "sweep_1": {k2: v for k2, v in one.items() if k2 not in ("order", "verdicts",
                                                                      "api", "intervals")},
@@ -156,15 +161,19 @@ def main() -> None:
             "overhead_runner": (one["steady"] - sum(one["api"][i] for i in later))
             / len(later),
             "fixed_cost_1": one["first_row"] - lp["times"][one["order"][0]],
+            # the same API calls, timed inside the worker (the seconds column) and here
+            "worker_vs_loop_compute": one["api_seconds"] / sum(lp["times"].values()),
         }
         rounds.append(rnd)
         print(f"round {k + 1}: load {', '.join(f'{x:.2f}' for x in loads.values())}; loop "
-              f"{lp['wall']:.2f} s; 1 worker {one['wall']:.2f} s (steady {one['steady']:.2f} s,"
-              f" first row {one['first_row']:.2f} s); 2 workers {two['wall']:.2f} s (steady "
+              f"{rnd['loop_calls']:.2f} s; 1 worker {one['wall']:.2f} s (steady "
+              f"{one['steady']:.2f} s, first row {one['first_row']:.2f} s); 2 workers "
+              f"{two['wall']:.2f} s (steady "
               f"{two['steady']:.2f} s); ratio {rnd['ratio_steady']:.2f}x steady, "
               f"{rnd['ratio_end_to_end']:.2f}x end to end; overhead "
               f"{rnd['overhead_vs_loop'] * 1e3:.1f} ms vs loop, "
-              f"{rnd['overhead_runner'] * 1e3:.1f} ms runner", flush=True)
+              f"{rnd['overhead_runner'] * 1e3:.1f} ms runner; API calls in the worker "
+              f"{rnd['worker_vs_loop_compute']:.3f}x the loop's", flush=True)
 
     def med(key: str) -> float:
         return statistics.median(r[key] for r in rounds)
@@ -175,7 +184,8 @@ def main() -> None:
                  "date": datetime.date.today().isoformat(), "cores": os.cpu_count(),
                  "rows": n, "rounds": args.rounds,
                  "task": f"max-h, defaults, {args.family} n = {args.n}, m = 3, p = {args.p}"},
-        "median": {"loop_wall": med("loop_wall"),
+        "median": {"loop_calls": med("loop_calls"),
+                   "worker_vs_loop_compute": med("worker_vs_loop_compute"),
                    "sweep_1_wall": statistics.median(r["sweep_1"]["wall"] for r in rounds),
                    "sweep_2_wall": statistics.median(r["sweep_2"]["wall"] for r in rounds),
                    "ratio_steady": med("ratio_steady"),
@@ -188,13 +198,14 @@ def main() -> None:
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
     m = result["median"]
-    print(f"medians over {args.rounds} round(s), {n} tasks: loop {m['loop_wall']:.2f} s, "
+    print(f"medians over {args.rounds} round(s), {n} tasks: loop {m['loop_calls']:.2f} s, "
           f"1 worker {m['sweep_1_wall']:.2f} s, 2 workers {m['sweep_2_wall']:.2f} s end to end")
     print(f"2 vs 1 workers: {m['ratio_steady']:.2f}x steady state, "
           f"{m['ratio_end_to_end']:.2f}x end to end (target >= 1.7x)")
     print(f"overhead per task: {m['overhead_vs_loop'] * 1e3:.1f} ms next to the plain loop, "
           f"{m['overhead_runner'] * 1e3:.1f} ms runner alone (target < 50 ms); fixed cost "
-          f"before the first row {m['fixed_cost_1']:.2f} s")
+          f"before the first row {m['fixed_cost_1']:.2f} s; the API calls themselves took "
+          f"{m['worker_vs_loop_compute']:.3f}x as long in the worker as in the loop")
     print(f"written to {args.out}")
 
 
