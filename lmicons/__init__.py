@@ -13,7 +13,9 @@ systems"): the network switches arbitrarily between CT modes ``dx/dt = -L_s x`` 
 * :func:`analytic_bounds` - the paper's bounds and the closed forms, for comparison;
 * ``sector=Sector(gamma1, gamma2)`` on the functions above - the paper's nonlinear protocol
   (Corollary 1), for every odd coupling in the sector (:mod:`lmicons.sector_search`);
-* :func:`check` / :func:`load_certificate` - re-prove a certificate with no solver.
+* :func:`check` / :func:`load_certificate` - re-prove a certificate with no solver;
+* :func:`run_sweep` / :func:`load_study` / :func:`random_graph_set` - studies over many
+  graph sets on Dask, resumable, with a summary by ``(n, m)``.
 
 Examples
 --------
@@ -35,8 +37,11 @@ from .errors import (
     GraphSetError,
     LmiconsError,
     LmiconsWarning,
+    StudyError,
+    SweepError,
 )
 from .falsify import find_counterexample, find_growing_product, smallest_falsified_h
+from .families import random_graph_set
 from .graphs import GraphSet, example_names
 from .plot import plot_simulation
 from .polynomial import PolynomialCertificate
@@ -55,6 +60,8 @@ from .search import max_certified_h, max_decay_rate
 from .sector import Coupling, Sector
 from .sector_certificate import SectorCertificate, SectorCounterexample
 from .simulate import Schedule, Segment, SimulationResult, simulate
+from .study import Study, StudyRow, load_study
+from .sweep import SweepResult, read_table, run_sweep, sweep_report
 from .verify import CheckResult
 
 __version__ = "0.1.0"
@@ -87,6 +94,11 @@ __all__ = [
     "SectorCounterexample",
     "Segment",
     "SimulationResult",
+    "Study",
+    "StudyError",
+    "StudyRow",
+    "SweepError",
+    "SweepResult",
     "Verdict",
     "analytic_bounds",
     "certify",
@@ -96,10 +108,15 @@ __all__ = [
     "find_counterexample",
     "find_growing_product",
     "load_certificate",
+    "load_study",
     "max_certified_h",
     "max_decay_rate",
     "nonlinear_protocol_bound",
     "plot_simulation",
+    "random_graph_set",
+    "read_table",
+    "run_sweep",
     "simulate",
     "smallest_falsified_h",
+    "sweep_report",
 ]
