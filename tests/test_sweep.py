@@ -119,6 +119,7 @@ def test_rows_match_direct_api_calls(swept):
         assert row["h_lo"] == pytest.approx(r.h_lo, rel=2e-4)
         assert row["h_lo"] <= row["h_nec"] * (1 + 1e-9)
         assert row["h_lo_over_h_nec"] == pytest.approx(row["h_lo"] / row["h_nec"])
+        assert row["degree"] == (r.degree if r.certificate is not None else None)
         assert (row["h_fals"] is None) == (r.h_fals is None)
         if r.h_fals is not None:
             assert row["h_fals"] == pytest.approx(r.h_fals, rel=2e-3)

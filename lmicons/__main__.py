@@ -1,0 +1,8 @@
+"""``python -m lmicons``: the same as the ``lmicons`` command."""
+
+import sys
+
+from .cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())
