@@ -5,6 +5,7 @@ name: conservatism-vs-n
 task: max-h                  # max-h | certify | rate | falsify
 options:                     # keyword arguments of lmicons.max_certified_h
   rtol: 1.0e-4
+  degree: 2                  # the quadratic certificate alone (default "auto": the SOS ladder)
   falsify_options: {max_length: 10}   # h_fals from switching cycles of up to 10 steps
 graphs:
   family: relabelled-copies  # random-directed | random-undirected | relabelled-copies
