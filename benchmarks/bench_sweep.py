@@ -40,7 +40,7 @@ Dask's nanny sets for its workers. The load average is recorded before every pha
 
 Usage::
 
-    python benchmarks/bench_sweep.py              # the README's numbers (3 rounds, ~4 min)
+    python benchmarks/bench_sweep.py              # the README's numbers (3 rounds, ~6 min)
     python benchmarks/bench_sweep.py --rows 10 --rounds 1   # a smoke run
 
 Results go to benchmarks/results/sweep.json.
