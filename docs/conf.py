@@ -45,9 +45,8 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
 templates_path = ["_templates"]
-# README-front.md is the future README.md (a GitHub page, not a page of this site).
 # examples/ holds the gallery's sources: sphinx-gallery turns them into auto_examples/.
-exclude_patterns = ["_build", "README-front.md", "examples"]
+exclude_patterns = ["_build", "examples"]
 
 # -- MyST (Markdown pages, docs/DESIGN.md included as it is) ------------------------------
 myst_enable_extensions = ["colon_fence", "dollarmath", "amsmath", "deflist"]

@@ -100,8 +100,27 @@ def test_guide_pages_are_in_the_site_and_executed(site: Path) -> None:
         assert page.count("lmicons-output") + page.count("lmicons-generated") >= shown, md.name
 
 
-def test_design_chapter_and_readme_front(site: Path) -> None:
+def test_design_chapter(site: Path) -> None:
     design = _text(site / "DESIGN.html")
     assert "Sector-bounded couplings" in design and "degree ladder" in design
-    # the future README is a GitHub page, not part of the site
-    assert not (site / "README-front.html").exists()
+    assert "Studies over many graph sets" in design
+
+
+def test_readme_is_a_front_page_whose_links_and_quick_start_hold() -> None:
+    """The README stays a front page (under ~10 KB), every relative link and image in it
+    exists, and its test command is the one CI runs."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.encode()) < 11_000
+    links = re.findall(r"\]\(([^)#\s]+)[^)]*\)", readme)
+    assert len(links) > 10
+    for target in links:
+        if "://" not in target:
+            assert (ROOT / target).exists(), f"README links to a missing {target}"
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    command = "pip install -e '.[test]' && python -m pytest -q"
+    assert command in readme and command in ci
+    assert "pip install . && lmicons max-h directed-switching-pair" in readme
+    parser = build_parser()
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name in re.findall(r"(?:^|`|\$ |&& )lmicons ([a-z][a-z-]*)", readme, re.M):
+        assert name in subparsers.choices, f"README runs an unknown command: lmicons {name}"
