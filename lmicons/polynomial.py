@@ -44,7 +44,7 @@ from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings, rational_
 from .lift import lift, monomial_scales, monomials
 from .quadratic import alpha_lower_bound
 from .subspace import helmert_basis, rational_reduced
-from .verify import CheckResult, LMICheck
+from .verify import CheckResult, LMICheck, level_error
 
 __all__ = ["POLYNOMIAL_FORMAT", "PolynomialCertificate", "Condition", "verify_polynomial"]
 
@@ -158,12 +158,9 @@ def verify_polynomial(
     if isinstance(degree, bool) or not isinstance(degree, int) or degree < 2 or degree % 2:
         return bad(f"degree = {degree!r} is not an even integer >= 2")
     d = degree // 2
-    if h <= 0:
-        return bad(f"h = {h} is not > 0")
-    if rho_c < 0:
-        return bad(f"rho_c = {rho_c} is negative")
-    if not (0 < kappa <= 1):
-        return bad(f"kappa = {kappa} is not in (0, 1]")
+    bad_level = level_error(h, rho_c, kappa)
+    if bad_level:
+        return bad(bad_level)
     mons = monomials(N, d)
     given = [tuple(int(e) for e in m) for m in monomial_list]
     if given != list(mons):

@@ -51,7 +51,7 @@ from .jsonio import VERSION, JSONFile, exact_rational, now
 from .quadratic import alpha_lower_bound
 from .sector import Sector, edge_forms, linear_text
 from .subspace import rational_to_orth
-from .verify import CheckResult, LMICheck, verify_lmis
+from .verify import CheckResult, LMICheck, level_error, verify_lmis
 
 __all__ = ["SECTOR_FORMAT", "SECTOR_COUNTEREXAMPLE_FORMAT", "SectorCertificate",
            "SectorCounterexample", "verify_sector_lmis", "scale_cycle"]
@@ -168,12 +168,9 @@ def verify_sector_lmis(
     t0 = time.perf_counter()
     h, rho_c, kappa = Fraction(h), Fraction(rho_c), Fraction(kappa)
     k = gs.n - 1
-    if h <= 0:
-        return CheckResult(False, f"h = {h} is not > 0")
-    if rho_c < 0:
-        return CheckResult(False, f"rho_c = {rho_c} is negative")
-    if not (0 < kappa <= 1):
-        return CheckResult(False, f"kappa = {kappa} is not in (0, 1]")
+    bad_level = level_error(h, rho_c, kappa)
+    if bad_level:
+        return CheckResult(False, bad_level)
     if sector.is_linear:
         if ct is not None or dt is not None:
             return CheckResult(False, "a linear sector (gamma1 = gamma2) takes no multipliers")

@@ -36,11 +36,9 @@ from .simulate import (
     MAX_SAMPLES,
     SimulationResult,
     _ct_count,
-    _ct_grid,
-    _frozen,
     _initial_state,
     certificate_fits,
-    decay_curves,
+    run_schedule,
 )
 
 __all__ = ["simulate_coupled", "resolve_coupling", "RTOL", "ATOL"]
@@ -209,7 +207,6 @@ def simulate_coupled(
     for A in gs.adjacency_arrays:
         i, j = np.nonzero(A)
         arcs.append((i, j, A[i, j]))
-    index = {g: s for s, g in enumerate(gs.graph_names)}
     hf = float(hq)
 
     def field(s: int) -> Callable[[np.ndarray], np.ndarray]:
@@ -222,74 +219,16 @@ def simulate_coupled(
         return u
 
     fields = [field(s) for s in range(gs.m)]
-    c = float(x[-1])
-    z = x - c
-    z_samples: list[np.ndarray] = [z[None, :]]
-    c_samples: list[np.ndarray] = [np.array([c])]
-    times: list[np.ndarray] = [np.zeros(1)]
-    modes: list[np.ndarray] = [np.zeros(1, dtype=int)]
-    tcs: list[np.ndarray] = [np.zeros(1)]
-    tds: list[np.ndarray] = [np.zeros(1, dtype=int)]
-    seg_times, seg_z, seg_c = [0.0], [z.copy()], [c]
-    t_c_exact = Fraction(0)
-    t_d = 0
-    for k, seg in enumerate(schedule):
-        z_prev, c_prev = z, c
-        shift = float(z[-1])
-        c += shift
-        z = z - shift
-        t0 = float(t_c_exact) + t_d * d_dt
-        u = fields[index[seg.graph]]
-        if seg.kind == "CT":
-            tau = float(seg.duration)
-            grid = _ct_grid(tau, spu)
-            scale = max(float(np.max(np.abs(z))), 1e-300)
-            sol = solve_ivp(lambda _t, y, u=u: u(y), (0.0, tau), z, method="DOP853",
-                            t_eval=grid, rtol=RTOL, atol=ATOL * scale)
-            if sol.status != 0 or sol.y.shape[1] != len(grid):
-                raise ArgumentError(f"schedule[{k}]: the ODE solver failed on this CT segment "
-                                    f"({sol.message})")
-            Z = sol.y.T
-            z_samples.append(Z)
-            c_samples.append(np.full(len(grid), c))
-            times.append(t0 + grid)
-            tcs.append(float(t_c_exact) + grid)
-            tds.append(np.full(len(grid), t_d))
-            t_c_exact += seg.duration
-            tcs[-1][-1] = float(t_c_exact)
-            times[-1][-1] = float(t_c_exact) + t_d * d_dt
-            modes.append(np.full(len(grid), k))
-            z = Z[-1].copy()
-        else:
-            z_end = z + hf * u(z)
-            t1 = float(t_c_exact) + (t_d + 1) * d_dt
-            z_samples.append(np.stack([z_prev, z_end]))     # held, then new
-            c_samples.append(np.array([c_prev, c]))
-            times.append(np.array([t1, t1]))
-            tcs.append(np.full(2, float(t_c_exact)))
-            tds.append(np.array([t_d, t_d + 1]))
-            modes.append(np.full(2, k))
-            t_d += 1
-            z = z_end
-        seg_times.append(float(t_c_exact) + t_d * d_dt)
-        seg_z.append(z.copy())
-        seg_c.append(c)
-    Zs = np.concatenate(z_samples, axis=0)
-    Cs = np.concatenate(c_samples)
-    states = (Zs + Cs[:, None]).T
-    dis = np.linalg.norm(Zs - Zs.mean(axis=1, keepdims=True), axis=1)
-    t_c_arr, t_d_arr = np.concatenate(tcs), np.concatenate(tds)
-    V = V_bound = None
-    rho_c = kappa = None
-    if cert is not None:
-        V, V_bound = decay_curves(certificate, Zs, t_c_arr, t_d_arr)
-        rho_c, kappa = certificate.rho_c, certificate.kappa
-    seg_states = (np.array(seg_z) + np.array(seg_c)[:, None]).T
-    return SimulationResult(
-        times=_frozen(np.concatenate(times)), states=_frozen(states),
-        modes=_frozen(np.concatenate(modes)), segment_times=_frozen(np.array(seg_times)),
-        segment_states=_frozen(seg_states), disagreement=_frozen(dis),
-        ct_time=_frozen(t_c_arr), dt_steps=_frozen(t_d_arr), schedule=schedule,
-        graph_set=gs.name, h=hq, nodes=gs.nodes, graph_names=gs.graph_names,
-        dt_duration=d_dt, V=V, V_bound=V_bound, rho_c=rho_c, kappa=kappa,
-        coupling=f.formula or f.name, sector=sec)
+    def ct_segment(k: int, s: int, z: np.ndarray, tau: float, grid: np.ndarray) -> np.ndarray:
+        scale = max(float(np.max(np.abs(z))), 1e-300)
+        sol = solve_ivp(lambda _t, y, u=fields[s]: u(y), (0.0, tau), z, method="DOP853",
+                        t_eval=grid, rtol=RTOL, atol=ATOL * scale)
+        if sol.status != 0 or sol.y.shape[1] != len(grid):
+            raise ArgumentError(f"schedule[{k}]: the ODE solver failed on this CT segment "
+                                f"({sol.message})")
+        return sol.y.T
+
+    return run_schedule(gs, hq, schedule, x, spu, d_dt, ct_segment,
+                        lambda s, z: z + hf * fields[s](z),
+                        certificate if cert is not None else None,
+                        coupling=f.formula or f.name, sector=sec)

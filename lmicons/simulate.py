@@ -50,7 +50,7 @@ Examples
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -444,11 +444,39 @@ def simulate(
                             "samples_per_unit")
 
     n = gs.n
-    index = {g: s for s, g in enumerate(gs.graph_names)}
     Ls = gs.laplacians
-    hf = float(hq)
-    A_dt = [np.eye(n) - hf * L for L in Ls]
+    A_dt = [np.eye(n) - float(hq) * L for L in Ls]
 
+    def ct_segment(k: int, s: int, z: np.ndarray, tau: float, grid: np.ndarray) -> np.ndarray:
+        step = sla.expm(-(tau / len(grid)) * Ls[s])
+        Z = np.empty((len(grid), n))
+        w = z
+        for j in range(len(grid) - 1):
+            w = step @ w
+            Z[j] = w
+        Z[-1] = sla.expm(-tau * Ls[s]) @ z      # the segment's end: one exponential
+        return Z
+
+    return run_schedule(gs, hq, schedule, x, spu, d_dt, ct_segment,
+                        lambda s, z: A_dt[s] @ z, certificate if cert is not None else None)
+
+
+def run_schedule(gs: GraphSet, hq: Fraction, schedule: Schedule, x: np.ndarray, spu: int,
+                 d_dt: Fraction, ct_segment: Callable[..., np.ndarray],
+                 dt_step: Callable[[int, np.ndarray], np.ndarray], certificate: Any = None,
+                 **extra: Any) -> SimulationResult:
+    """Run a validated schedule with the given mode maps; sample it; draw ``V`` (internal).
+
+    The bookkeeping every protocol shares (the linear one here, the sector-coupled one in
+    :mod:`lmicons.sector_simulate`): ``x = z + c 1`` re-centred at every segment start, the
+    CT grid and the DT steps (held, then new), the times ``t = t_c + t_d d_dt``, the segment
+    ends, and ``V`` against the certified bound.
+
+    ``ct_segment(k, s, z, tau, grid)`` returns the states at the grid points of a CT segment
+    of graph ``s`` (its last row the segment's end); ``dt_step(s, z)`` the state after a DT
+    step of graph ``s``.
+    """
+    index = {g: s for s, g in enumerate(gs.graph_names)}
     c = float(x[-1])            # offset: x = z + c 1
     z = x - c
     z_samples: list[np.ndarray] = [z[None, :]]
@@ -468,18 +496,10 @@ def simulate(
         c += shift
         z = z - shift
         t0 = float(t_c_exact) + t_d * d_dt
-        L = Ls[index[seg.graph]]
+        s = index[seg.graph]
         if seg.kind == "CT":
-            tau = float(seg.duration)
-            grid = _ct_grid(tau, spu)
-            step = sla.expm(-(tau / len(grid)) * L)
-            Z = np.empty((len(grid), n))
-            w = z
-            for j in range(len(grid) - 1):
-                w = step @ w
-                Z[j] = w
-            z_end = sla.expm(-tau * L) @ z      # the segment's end: one exponential
-            Z[-1] = z_end
+            grid = _ct_grid(float(seg.duration), spu)
+            Z = ct_segment(k, s, z, float(seg.duration), grid)
             z_samples.append(Z)
             c_samples.append(np.full(len(grid), c))
             times.append(t0 + grid)
@@ -489,9 +509,9 @@ def simulate(
             tcs[-1][-1] = float(t_c_exact)
             times[-1][-1] = float(t_c_exact) + t_d * d_dt
             modes.append(np.full(len(grid), k))
-            z = z_end
+            z = Z[-1].copy()
         else:
-            z_end = A_dt[index[seg.graph]] @ z
+            z_end = dt_step(s, z)
             t1 = float(t_c_exact) + (t_d + 1) * d_dt
             z_samples.append(np.stack([z_prev, z_end]))     # held (as sampled), then new
             c_samples.append(np.array([c_prev, c]))
@@ -513,7 +533,7 @@ def simulate(
     t_d_arr = np.concatenate(tds)
     V = V_bound = None
     rho_c = kappa = None
-    if cert is not None:
+    if certificate is not None:
         V, V_bound = decay_curves(certificate, Zs, t_c_arr, t_d_arr)
         rho_c, kappa = certificate.rho_c, certificate.kappa
     seg_states = (np.array(seg_z) + np.array(seg_c)[:, None]).T
@@ -523,4 +543,4 @@ def simulate(
         segment_states=_frozen(seg_states), disagreement=_frozen(dis),
         ct_time=_frozen(t_c_arr), dt_steps=_frozen(t_d_arr), schedule=schedule,
         graph_set=gs.name, h=hq, nodes=gs.nodes, graph_names=gs.graph_names,
-        dt_duration=d_dt, V=V, V_bound=V_bound, rho_c=rho_c, kappa=kappa)
+        dt_duration=d_dt, V=V, V_bound=V_bound, rho_c=rho_c, kappa=kappa, **extra)

@@ -30,7 +30,7 @@ from .exact import fmpq_matrix, identity, is_positive_definite
 from .graphs import GraphSet
 from .subspace import rational_reduced
 
-__all__ = ["CheckResult", "LMICheck", "verify_lmis", "verify_no_cqlf"]
+__all__ = ["CheckResult", "LMICheck", "level_error", "verify_lmis", "verify_no_cqlf"]
 
 
 @dataclass(frozen=True)
@@ -107,6 +107,27 @@ class CheckResult:
         return "\n".join(lines)
 
 
+def level_error(h: Fraction, rho_c: Fraction, kappa: Fraction) -> str | None:
+    """Why ``(h, rho_c, kappa)`` is not a level any certificate can claim, or None.
+
+    Shared by every exact verifier: ``h > 0``, ``rho_c >= 0``, ``0 < kappa <= 1``.
+
+    Examples
+    --------
+    >>> level_error(Fraction(1, 2), Fraction(0), Fraction(1)) is None
+    True
+    >>> level_error(Fraction(1, 2), Fraction(0), Fraction(3, 2))
+    'kappa = 3/2 is not in (0, 1]'
+    """
+    if h <= 0:
+        return f"h = {h} is not > 0"
+    if rho_c < 0:
+        return f"rho_c = {rho_c} is negative"
+    if not (0 < kappa <= 1):
+        return f"kappa = {kappa} is not in (0, 1]"
+    return None
+
+
 def _q(x: Fraction) -> flint.fmpq:
     return flint.fmpq(x.numerator, x.denominator)
 
@@ -152,12 +173,9 @@ def verify_lmis(
     t0 = time.perf_counter()
     h, rho_c, kappa = Fraction(h), Fraction(rho_c), Fraction(kappa)
     k = gs.n - 1
-    if h <= 0:
-        return CheckResult(False, f"h = {h} is not > 0")
-    if rho_c < 0:
-        return CheckResult(False, f"rho_c = {rho_c} is negative")
-    if not (0 < kappa <= 1):
-        return CheckResult(False, f"kappa = {kappa} is not in (0, 1]")
+    bad_level = level_error(h, rho_c, kappa)
+    if bad_level:
+        return CheckResult(False, bad_level)
     Pm = P if isinstance(P, flint.fmpq_mat) else fmpq_matrix(P)
     if Pm.nrows() != k or Pm.ncols() != k:
         return CheckResult(False, f"P is {Pm.nrows()} x {Pm.ncols()}, expected {k} x {k} "

@@ -322,9 +322,10 @@ def test_console_script_runs():
     assert "paper-example-1" in proc.stdout
 
 
-def test_module_main_is_the_cli():
-    """python -m lmicons.cli behaves like the console script (unknown example: exit 2)."""
-    proc = subprocess.run([sys.executable, "-m", "lmicons.cli", "certify", "nope", "--h", "1"],
+@pytest.mark.parametrize("module", ["lmicons.cli", "lmicons"])
+def test_module_main_is_the_cli(module):
+    """python -m lmicons(.cli) behaves like the console script (unknown example: exit 2)."""
+    proc = subprocess.run([sys.executable, "-m", module, "certify", "nope", "--h", "1"],
                           capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 2
     assert "nope" in proc.stderr and "Traceback" not in proc.stderr
