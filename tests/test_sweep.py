@@ -302,6 +302,14 @@ def wait_for_lines(path: Path, k: int, proc: subprocess.Popen, limit: float = 60
     raise AssertionError(f"{path}: fewer than {k} rows after {limit} s")
 
 
+def _terminal_sigint() -> None:
+    """In the child, before exec: Ctrl-C's default action, as in a terminal. A test run that
+    was started in the background of a non-interactive shell (``cmd &``) has SIGINT ignored,
+    and an ignored signal stays ignored across exec: Python would then not turn Ctrl-C into
+    KeyboardInterrupt at all, which is what such a shell asks for, not what this test is about."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_interrupted_and_killed_sweeps_resume_with_every_row_exactly_once(tmp_path):
     """The CLI on its default LocalCluster (1 worker here): Ctrl-C to the whole process group
     after 3 rows stops cleanly (exit 130, no traceback, rows kept); a rerun SIGKILLed after
@@ -315,7 +323,8 @@ def test_interrupted_and_killed_sweeps_resume_with_every_row_exactly_once(tmp_pa
     cmd = [sys.executable, "-m", "lmicons.cli", "sweep", str(tmp_path / "kill.yaml"),
            "--out", str(out), "--workers", "1", "--memory-limit", "2GiB"]
 
-    p = subprocess.Popen(cmd, env=env, start_new_session=True, stdout=subprocess.PIPE,
+    p = subprocess.Popen(cmd, env=env, start_new_session=True, preexec_fn=_terminal_sigint,
+                         stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     wait_for_lines(log, 3, p)
     os.killpg(p.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
@@ -327,7 +336,8 @@ def test_interrupted_and_killed_sweeps_resume_with_every_row_exactly_once(tmp_pa
     assert 3 <= len(first) < 12
     assert [r["id"] for r in read_table(out)] == [r.id for r in study.rows if r.id in first]
 
-    p = subprocess.Popen(cmd, env=env, start_new_session=True, stdout=subprocess.DEVNULL,
+    p = subprocess.Popen(cmd, env=env, start_new_session=True, preexec_fn=_terminal_sigint,
+                         stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL)
     wait_for_lines(log, len(first) + 2, p)
     os.killpg(p.pid, signal.SIGKILL)  # the sweep process and its workers
