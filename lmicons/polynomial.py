@@ -42,7 +42,7 @@ from .exact import fmpq_matrix, fraction_str, is_positive_definite
 from .graphs import GraphSet
 from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings, rational_matrix
 from .lift import lift, monomial_scales, monomials
-from .quadratic import alpha_lower_bound
+from .quadratic import RatedProof
 from .subspace import helmert_basis, rational_reduced
 from .verify import CheckResult, LMICheck, level_error
 
@@ -230,7 +230,7 @@ def verify_polynomial(
 
 
 @dataclass(frozen=True)
-class PolynomialCertificate(JSONFile):
+class PolynomialCertificate(JSONFile, RatedProof):
     """An exactly checkable polynomial common Lyapunov function of degree ``2 d``.
 
     Attributes
@@ -279,18 +279,9 @@ class PolynomialCertificate(JSONFile):
         return monomials(self.graph_set.n - 1, self.d)
 
     @property
-    def alpha(self) -> float:
-        """Lower bound of the combined rate ``min(rho_c, -ln(kappa)/2)`` (float)."""
-        return alpha_lower_bound(self.rho_c, self.kappa)
-
-    @property
     def claim(self) -> str:
         """The statement this certificate proves, in words."""
-        gs = self.graph_set
-        base = (f"The switched system on graph set {gs.name!r} ({gs.m} graph(s), {gs.n} agents) "
-                f"reaches consensus under arbitrary switching between the CT modes "
-                f"dx/dt = -L_s x and the DT modes x+ = (I - h L_s) x at "
-                f"h = {fraction_str(self.h)}, proved by a polynomial Lyapunov function V of "
+        base = (self._consensus_at_h() + ", proved by a polynomial Lyapunov function V of "
                 f"degree {self.degree} (consensus also at every h in "
                 f"(0, {fraction_str(self.h)}], by the extremal-norm argument of proofs/README.md)")
         if self.rho_c == 0 and self.kappa == 1:

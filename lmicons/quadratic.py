@@ -22,7 +22,7 @@ from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings, rational_
 from .subspace import rational_to_orth
 from .verify import CheckResult, verify_lmis
 
-__all__ = ["FORMAT", "Certificate", "alpha_lower_bound"]
+__all__ = ["FORMAT", "Certificate", "RatedProof", "alpha_lower_bound"]
 
 FORMAT = "lmicons-certificate/1"
 
@@ -45,8 +45,30 @@ def alpha_lower_bound(rho_c: Fraction, kappa: Fraction) -> float:
 
 
 
+class RatedProof:
+    """What every Lyapunov proof kind with rates ``(rho_c, kappa)`` shares (a mixin of the
+    certificate dataclasses): the combined rate, and the sentence a claim starts with."""
+
+    graph_set: GraphSet
+    h: Fraction
+    rho_c: Fraction
+    kappa: Fraction
+
+    @property
+    def alpha(self) -> float:
+        """Lower bound of the combined rate ``min(rho_c, -ln(kappa)/2)`` (float)."""
+        return alpha_lower_bound(self.rho_c, self.kappa)
+
+    def _consensus_at_h(self) -> str:
+        gs = self.graph_set
+        return (f"The switched system on graph set {gs.name!r} ({gs.m} graph(s), {gs.n} agents) "
+                f"reaches consensus under arbitrary switching between the CT modes "
+                f"dx/dt = -L_s x and the DT modes x+ = (I - h L_s) x at "
+                f"h = {fraction_str(self.h)}")
+
+
 @dataclass(frozen=True)
-class Certificate(JSONFile):
+class Certificate(JSONFile, RatedProof):
     """An exactly checkable CQLF certificate.
 
     Attributes
@@ -83,17 +105,9 @@ class Certificate(JSONFile):
     created: str = ""
 
     @property
-    def alpha(self) -> float:
-        """Lower bound of the combined rate ``min(rho_c, -ln(kappa)/2)`` (float)."""
-        return alpha_lower_bound(self.rho_c, self.kappa)
-
-    @property
     def claim(self) -> str:
         """The statement this certificate proves, in words."""
-        gs = self.graph_set
-        base = (f"The switched system on graph set {gs.name!r} ({gs.m} graph(s), {gs.n} agents) "
-                f"reaches consensus under arbitrary switching between the CT modes "
-                f"dx/dt = -L_s x and the DT modes x+ = (I - h L_s) x at h = {fraction_str(self.h)}")
+        base = self._consensus_at_h()
         if self.rho_c == 0 and self.kappa == 1:
             return base + f" (and at every h in (0, {fraction_str(self.h)}])."
         return (base + f", with V(y) = y^T P y decaying as dV/dt <= -2 rho_c V "

@@ -48,7 +48,7 @@ from .errors import ArgumentError, CertificateError, GraphSetError
 from .exact import fmpq_matrix, fraction_str, is_positive_definite
 from .graphs import GraphSet
 from .jsonio import VERSION, JSONFile, exact_rational, now
-from .quadratic import alpha_lower_bound
+from .quadratic import RatedProof
 from .sector import Sector, edge_forms, linear_text
 from .subspace import rational_to_orth
 from .verify import CheckResult, LMICheck, level_error, verify_lmis
@@ -253,7 +253,7 @@ def _sector(data: Any, source: str) -> Sector:
 
 
 @dataclass(frozen=True)
-class SectorCertificate(JSONFile):
+class SectorCertificate(JSONFile, RatedProof):
     """An exactly checkable certificate for every coupling in a sector.
 
     Attributes
@@ -292,11 +292,6 @@ class SectorCertificate(JSONFile):
     dt_multipliers: Multipliers | None = field(default=None, repr=False)
     method: str = ""
     created: str = ""
-
-    @property
-    def alpha(self) -> float:
-        """Lower bound of the combined rate ``min(rho_c, -ln(kappa)/2)`` (float)."""
-        return alpha_lower_bound(self.rho_c, self.kappa)
 
     @property
     def claim(self) -> str:
