@@ -41,7 +41,7 @@ from .polysearch import DEFAULT_MAX_LIFTED, certify_at_degree, degree_plan, sect
 from .quadratic import Certificate
 from .results import CertifyResult, Verdict
 from .subspace import orthonormal_reduced
-from .verify import verify_lmis
+from .verify import CheckResult, verify_lmis
 
 __all__ = ["certify"]
 
@@ -91,9 +91,11 @@ class _ClaimFamily(Family):
 
 
 def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: bool
-               ) -> tuple[Certificate | None, str, dict[str, float], str, int, np.ndarray | None]:
+               ) -> tuple[Certificate | None, str, dict[str, float], str, int, np.ndarray | None,
+                          CheckResult | None]:
     """The quadratic certificate of a claim: closed forms, then the search engine aimed at
-    the claim. Returns (certificate, reason, margins, method, SDP calls, best P)."""
+    the claim. Returns (certificate, reason, margins, method, SDP calls, best P, the exact
+    check that proved the certificate)."""
     lbars = list(orthonormal_reduced(gs))
     hf, rf, kf = float(hq), float(rq), float(kq)
     tried: list[tuple[Candidate, dict[str, float]]] = []
@@ -109,11 +111,11 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
                 cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in cand.rational()),
                                    method=cand.label, created=now())
                 return (cert, f"{cand.label} proved exactly: {res.reason}", margins,
-                        cand.label, 0, cand.P)
+                        cand.label, 0, cand.P, res)
     best_cand, best_margins = max(tried, key=lambda cm: min(cm[1].values()))
     if not use_sdp:
         return (None, "no closed-form candidate works and SDP is disabled (use_sdp=False)",
-                best_margins, best_cand.label, 0, None)
+                best_margins, best_cand.label, 0, None, None)
     # 1. one well-centred SDP at the claim (P >= t I): enough far from the boundary
     # (Clarabel below the crossover size, the first-order solver above it, as in max-h)
     problem = make_cqlf_problem(lbars, ct=rq > 0, dt=True)
@@ -128,7 +130,7 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
                                created=now())
             margins = block_margins(lbars, gs.graph_names, out.P, h=hf, rho=rf, kappa=kf)
             return (cert, f"{label} at h = {fraction_str(hq)} proved exactly: {res.reason}",
-                    margins, label, calls, out.P)
+                    margins, label, calls, out.P, res)
     # 2. the search engine: for consensus the very search of max_certified_h (same
     # candidates, probe at h_nec, Dinkelbach chains, retries), stopped once a candidate's
     # own level passes h; for rates the claim as a level (theta = 1 is the claim)
@@ -166,7 +168,7 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
                                     kappa=kf)
             return (cert, f"{pooled.cand.label} at h = {fraction_str(hq)} proved exactly: "
                           f"{res.reason}", margins, pooled.cand.label, eng.solves,
-                    pooled.cand.P)
+                    pooled.cand.P, res)
     bestP = pool[0].cand.P if pool else None
     margins = (block_margins(lbars, gs.graph_names, bestP, h=hf, rho=rf, kappa=kf)
                if bestP is not None else best_margins)
@@ -185,7 +187,7 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
                 if rq == 0 and kq == 1 else
                 f"; Clarabel finds no CQLF beyond {eng.hi:.6g} times the claimed rates "
                 "(a solver claim)")
-    return None, why, margins, label if pool else best_cand.label, eng.solves, bestP
+    return None, why, margins, label if pool else best_cand.label, eng.solves, bestP, None
 
 
 def certify(
@@ -302,10 +304,10 @@ def certify(
     method = ""
     bestP = None
     if auto or dmax == 1:
-        cert, why, margins, method, solves, bestP = _quadratic(gs, hq, rq, kq, use_sdp)
-        if cert is not None:
+        cert, why, margins, method, solves, bestP, proof = _quadratic(gs, hq, rq, kq, use_sdp)
+        if cert is not None:  # proof: the exact check of exactly this certificate
             return result(Verdict.CERTIFIED, why, margins=margins, certificate=cert,
-                          check=cert.check(), method=method, sdp_solves=solves)
+                          check=proof, method=method, sdp_solves=solves)
         notes.append(why)
     if falsify:
         # pruning norm: the best P of the quadratic search, else the least-violating CQLF

@@ -181,7 +181,9 @@ def verify_polynomial(
             return bad(f"condition {c.mode} {c.graph} appears twice")
         seen[(c.mode, c.graph)] = c
     missing = [f"DT {g}" for g in names if ("DT", g) not in seen]
-    if rho_c > 0:
+    if rho_c > 0 or kappa < 1:
+        # a rate claim needs V itself non-increasing along CT flows (for consensus alone
+        # the DT conditions imply the CT ones: step 4 of the interval argument)
         missing += [f"CT {g}" for g in names if ("CT", g) not in seen]
     if missing:
         return bad(f"missing condition(s): {', '.join(missing)}")

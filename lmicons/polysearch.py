@@ -385,7 +385,7 @@ def search_at_degree(gs: GraphSet, d: int, level: Level, lo: float, hi: float, *
                     side = "pos"
             else:
                 own = None
-        if out.accurate and out.margin is not None and out.margin < _FEASIBLE and own is None:
+        if out.accurate and out.margin is not None and out.margin < _INFEASIBLE and own is None:
             # no certificate of this degree at theta (a solver claim): it bounds this degree
             top = min(top, theta)
             claim = top
@@ -394,8 +394,10 @@ def search_at_degree(gs: GraphSet, d: int, level: Level, lo: float, hi: float, *
             if side == "neg" and pos is not None:
                 pos = (pos[0], 0.5 * pos[1])
             side = "neg"
-        elif not out.accurate and own is None:
-            top = min(top, theta)          # no information: do not look above it again
+        elif own is None:
+            # no information (an inaccurate answer, a margin within rounding of 0, or a P
+            # whose own level is not positive): do not look above theta again
+            top = min(top, theta)
         log("sos" if form == "sos" else "plain-lift", theta, out.status, out.margin, own,
             out.seconds)
     cert: PolynomialCertificate | None = None

@@ -257,7 +257,9 @@ def independent_check_polynomial(cert) -> bool:
     lmicons code, no FLINT): the monomials are every monomial of degree d exactly once,
     ``P > 0``, and for every condition the form ``m^T G m`` equals ``kappa^d V(y) -
     V((I - h Lrat) y)`` (DT) or ``sum_i dV/dy_i (Lrat y)_i - 2 d rho_c V`` (CT), ``G > 0``;
-    a DT condition for every graph, and a CT one when ``rho_c > 0``."""
+    a DT condition for every graph, and a CT one when a rate is claimed (``rho_c > 0`` or
+    ``kappa < 1``); levels ``h > 0``, ``rho_c >= 0``, ``0 < kappa <= 1``; no condition twice
+    and none for an unknown graph."""
     import itertools
 
     d = cert.degree // 2
@@ -271,6 +273,12 @@ def independent_check_polynomial(cert) -> bool:
         return False
     V = _gram_poly(cert.P, mons)
     h, rho, kappa = Fraction(cert.h), Fraction(cert.rho_c), Fraction(cert.kappa)
+    if not (h > 0 and rho >= 0 and 0 < kappa <= 1):
+        return False
+    keys = [(c.mode, c.graph) for c in cert.conditions]
+    if len(set(keys)) != len(keys) or not all(
+            m in ("CT", "DT") and g in cert.graph_set.graph_names for m, g in keys):
+        return False
     conds = {(c.mode, c.graph): c for c in cert.conditions}
     for name, A in zip(cert.graph_set.graph_names, cert.graph_set.adjacency, strict=True):
         Lr = lrat_exact(laplacian_exact(A))
@@ -279,7 +287,7 @@ def independent_check_polynomial(cert) -> bool:
         for mode in ("DT", "CT"):
             c = conds.get((mode, name))
             if c is None:
-                if mode == "DT" or rho > 0:
+                if mode == "DT" or rho > 0 or kappa < 1:
                     return False
                 continue
             if mode == "DT":

@@ -217,12 +217,31 @@ def _tampered(data: dict, what: str) -> dict:
         d["degree"] = 6
     elif what == "asymmetric":
         d["conditions"][0]["gram"][0][1] = str(Fraction(d["conditions"][0]["gram"][0][1]) + 1)
+    elif what == "rho_c":
+        d["rho_c"] = "1/100"
+    elif what == "negate-all":   # every identity still holds; nothing is positive definite
+        for M in [d["P"]] + [c["gram"] for c in d["conditions"]]:
+            for row in M:
+                row[:] = [str(-Fraction(x)) for x in row]
+    elif what == "gram-indefinite":
+        # a null-space move: y1^2 * y2^2 = (y1 y2)^2, so adding c at (y1^2, y2^2) and -2c at
+        # (y1 y2, y1 y2) leaves m^T G m (every identity) unchanged; a large c breaks G > 0
+        mons = [tuple(m) for m in d["monomials"]]
+        N = len(mons[0])
+        unit = [tuple(1 if k == i else 0 for k in range(N)) for i in range(N)]
+        a = mons.index(tuple(2 * x for x in unit[0]))
+        b = mons.index(tuple(2 * x for x in unit[1]))
+        e = mons.index(tuple(x + y for x, y in zip(unit[0], unit[1], strict=True)))
+        G = d["conditions"][0]["gram"]
+        c = 10 * max(abs(Fraction(x)) for row in G for x in row)
+        G[a][b] = G[b][a] = str(Fraction(G[a][b]) + c)
+        G[e][e] = str(Fraction(G[e][e]) - 2 * c)
     return d
 
 
 @pytest.mark.parametrize("what", ["monomial", "gram", "gram-diagonal", "P", "h", "kappa",
                                   "weight", "drop-condition", "swap-graph", "degree",
-                                  "asymmetric"])
+                                  "asymmetric", "rho_c", "negate-all", "gram-indefinite"])
 def test_tampering_with_any_part_fails(quartic_cert, tmp_path, what):
     """Altering a monomial, a Gram entry, P, h, kappa, a weight, the degree, or dropping or
     relabelling a condition makes the check fail (or the file unreadable), with a reason."""
@@ -237,6 +256,42 @@ def test_tampering_with_any_part_fails(quartic_cert, tmp_path, what):
     except CertificateError:
         return
     assert not independent_check_polynomial(cert), what
+
+
+def test_the_positive_definiteness_checks_decide_where_the_identities_hold(quartic_cert):
+    """Tampered files whose every coefficient identity still holds (all matrices negated; a
+    Gram matrix moved along its null space until indefinite) are rejected by the exact PD
+    tests themselves, with the failing matrix named."""
+    from lmicons.polynomial import PolynomialCertificate
+
+    first = quartic_cert.conditions[0]
+    expect = {"negate-all": {"V: P > 0"} | {f"{c.mode} {c.graph}: G > 0"
+                                            for c in quartic_cert.conditions},
+              "gram-indefinite": {f"{first.mode} {first.graph}: G > 0"}}
+    for what, failing in expect.items():
+        cert = PolynomialCertificate.from_dict(_tampered(quartic_cert.to_dict(), what))
+        res = cert.check()
+        assert not res.valid, what
+        assert {c.name for c in res.checks if not c.positive_definite} == failing, what
+        assert all("identity" not in c.name for c in res.checks), what   # identities hold
+        assert not independent_check_polynomial(cert), what
+
+
+def test_a_rate_claim_needs_the_ct_conditions():
+    """With kappa < 1 (and rho_c = 0) the claimed decay needs V non-increasing along the CT
+    flows: a file without its CT conditions is rejected (by lmicons and independently);
+    with kappa = 1 (consensus only) the DT conditions suffice (step 4 of proofs/README.md)."""
+    from lmicons.polynomial import PolynomialCertificate
+
+    r = lmicons.certify(GraphSet.example("directed-switching-pair"), "0.7", kappa="0.9",
+                        degree=4)
+    assert r.verdict is Verdict.CERTIFIED, r.reason
+    d = r.certificate.to_dict()
+    d["conditions"] = [c for c in d["conditions"] if c["mode"] != "CT"]
+    cut = PolynomialCertificate.from_dict(d)
+    res = cut.check()
+    assert not res.valid and "missing condition(s): CT" in res.reason
+    assert not independent_check_polynomial(cut)
 
 
 def test_verifier_rejects_wrong_monomial_order(quartic_cert):
@@ -297,20 +352,25 @@ def test_ladder_closes_the_bracket_on_the_switching_pair(pair_ladder):
 def test_degree_two_is_todays_cqlf(pair_ladder, switching_pair_max_h):
     """degree=2 gives the quadratic result, which is the ladder's first rung."""
     q = switching_pair_max_h
-    assert q.degree == 2 and q.ladder == () or len(q.ladder) == 1
+    assert q.degree == 2 and len(q.ladder) <= 1
     assert pair_ladder.ladder[0].h_lo == q.h_lo
 
 
 def test_interval_claim_on_the_ladders_certificate(pair_ladder):
-    """A polynomial certificate at h claims consensus at every h' <= h. Consequence checked
+    """A polynomial certificate at h claims consensus at every h' <= h. Consequences checked
     independently: all DT switching products of up to 8 steps at h' = t h, t in {1/3, 2/3,
-    1}, have spectral radius < 1 (numpy brute force), and certify() proves h' too."""
+    19/20, 1}, have spectral radius < 1 (numpy brute force); and at t = 19/20, where h' is
+    above the quadratic limit (0.7507), certify() proves h' with a polynomial V of its own."""
     gs = GraphSet.example("directed-switching-pair")
     h = pair_ladder.certificate.h
-    for t in (Fraction(1, 3), Fraction(2, 3), Fraction(1)):
+    assert pair_ladder.certificate.degree >= 4
+    for t in (Fraction(1, 3), Fraction(2, 3), Fraction(19, 20), Fraction(1)):
         assert switching_products_spectral_radius(gs.laplacians, float(h * t), 8) < 1
-    for t in (Fraction(1, 3), Fraction(2, 3)):
-        assert lmicons.certify(gs, h * t).verdict is Verdict.CERTIFIED
+    h_prime = h * Fraction(19, 20)
+    assert h_prime > pair_ladder.ladder[0].h_hi_proved     # no CQLF there (proved)
+    assert pair_ladder.ladder[0].degree == 2
+    r = lmicons.certify(gs, h_prime)
+    assert r.verdict is Verdict.CERTIFIED and r.certificate.degree >= 4, r.reason
 
 
 DIRECTED_SMALL = graph_set_specs(min_n=3, max_n=4, max_m=2, trees=True, undirected=False)
