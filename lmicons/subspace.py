@@ -262,26 +262,39 @@ def _similarity_enclosures(L: flint.fmpq_mat) -> tuple[flint.acb, ...] | None:
         except (ZeroDivisionError, ValueError):
             return None
         rows = (Vi * (flint.acb_mat(L) * Vb)).tolist()
-        centers, radii = [], []
+        centers, radii, balls = [], [], []
         for i in range(k):
             R = flint.arb(0)
             for j in range(k):
                 if j != i:
                     R += abs(rows[i][j])
             R += rows[i][i].rad() * 2          # the center ball itself (real and imag parts)
-            r = float(R.upper())
+            # a float radius >= the ball's upper end (float() rounds to nearest)
+            r = math.nextafter(float(R.upper()), math.inf)
             c = rows[i][i]
             if not (math.isfinite(r) and c.is_finite()):
                 return None
             centers.append(complex(float(c.real.mid()), float(c.imag.mid())))
             radii.append(r)
+            balls.append(c)
         cz = np.array(centers)
         rz = np.array(radii)
         dist = np.abs(cz[:, None] - cz[None, :])
         need = 2.0 * (rz[:, None] + rz[None, :])
         np.fill_diagonal(dist, np.inf)
-        if not np.all(dist > need):
+        if not np.all(dist > need):      # a floating-point screen only
             return None
+        # the decision: every pair of discs disjoint. Disc i is centred somewhere in the ball
+        # c_i, whose radius is <= r_i, and the float centres are within 1e-15 |c| of the
+        # balls' midpoints; so a float distance above 2 (r_i + r_j) + 1e-12 (|c_i| + |c_j|)
+        # proves it outright, and the other pairs are decided in ball arithmetic
+        # (|c_i - c_j| > r_i + r_j over both balls)
+        slack = 1e-12 * (np.abs(cz)[:, None] + np.abs(cz)[None, :])
+        close = np.argwhere(np.triu(dist <= need + slack, 1))
+        for i, j in close:
+            gap = abs(balls[i] - balls[j]) - (flint.arb(radii[i]) + flint.arb(radii[j]))
+            if not gap > 0:
+                return None
         out = []
         for i in range(k):
             box = flint.arb(0, radii[i])

@@ -121,3 +121,29 @@ def test_similarity_enclosures_contain_the_exact_roots():
     for i, a in enumerate(boxes):
         assert not any(a.overlaps(b) for b in boxes[i + 1:])
         assert float(a.rad()) < 1e-6
+
+
+def test_similarity_enclosures_never_separate_roots_closer_than_floats_can_see():
+    """Eigenvalues 10^-20 apart (an exact upper-triangular matrix, so the roots are its
+    diagonal): the float screen cannot tell the discs apart, so no enclosures are returned
+    (the caller falls back to exact root isolation); with the same roots 1/10 apart every box
+    holds exactly its own root."""
+    from lmicons.subspace import _similarity_enclosures
+
+    k = 62
+    for gap, separated in ((Fraction(1, 10**20), False), (Fraction(1, 10), True)):
+        diag = [Fraction(1), 1 + gap] + [Fraction(2 + i, 1) for i in range(k - 2)]
+        entries = [diag[i] if i == j else (Fraction(1, 7) if j == i + 1 else Fraction(0))
+                   for i in range(k) for j in range(k)]
+        M = flint.fmpq_mat(k, k, [flint.fmpq(e.numerator, e.denominator) for e in entries])
+        boxes = _similarity_enclosures(M)
+        if not separated:
+            assert boxes is None
+            continue
+        assert boxes is not None and len(boxes) == k
+        with flint.ctx.workprec(256):    # the exact root as a (much) tighter ball
+            for i, b in enumerate(boxes):
+                root = flint.acb(flint.fmpq(diag[i].numerator, diag[i].denominator))
+                assert b.contains(root)
+        for i, a in enumerate(boxes):
+            assert not any(a.overlaps(b) for b in boxes[i + 1:])
