@@ -110,6 +110,16 @@ class StudyRow:
     source : str or None
         The graph-set file (``files`` rows), relative to the study file's directory when
         the glob is.
+
+    Examples
+    --------
+    >>> study = Study.from_dict({"task": "max-h", "graphs": {
+    ...     "family": "random-directed", "n": [4, 5], "m": 2, "p": "1/2", "seeds": 2}})
+    >>> row = study.rows[3]
+    >>> row.n, row.m, row.seed, row.family, row.graph_set.name
+    (5, 2, 1, 'random-directed', 'random-directed-n5-m2-s1')
+    >>> row.meta()["p_exact"], len(row.id)
+    ('1/2', 16)
     """
 
     id: str
@@ -476,7 +486,7 @@ def _parse(data: Any, source: str, base: Path) -> Study:
     if "task" not in data:
         raise StudyError(f"{source}: task: missing (one of {', '.join(TASKS)})")
     task = data["task"]
-    if task not in TASKS:
+    if not isinstance(task, str) or task not in TASKS:
         raise StudyError(f"{source}: task: {_show(task)} is not one of {', '.join(TASKS)}")
     h: Fraction | None = None
     if task == "max-h":

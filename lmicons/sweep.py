@@ -31,12 +31,12 @@ skips every recorded id, so a sweep killed with SIGKILL loses only the rows in f
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import datetime as _dt
 import gc
 import json
 import logging
-import math
 import os
 import signal
 import socket
@@ -54,13 +54,12 @@ from typing import Any, TextIO
 from .errors import SweepError
 from .exact import fraction_str
 from .graphs import GraphSet
-from .jsonio import dumps
+from .jsonio import VERSION, dumps, json_float, now
 from .study import Study, load_study, task_function
 from .summary import plot_summary, summarize, summary_table
 
 __all__ = ["COLUMNS", "SweepResult", "run_sweep", "run_task", "sweep_report", "read_table"]
 
-VERSION = "0.1.0"
 
 #: Columns of ``results.parquet`` and their Arrow types.
 COLUMNS: tuple[tuple[str, str], ...] = (
@@ -96,10 +95,7 @@ TEST_HOOK = "LMICONS_SWEEP_TEST_HOOK"
 
 # ---------------------------------------------------------------------------- worker side
 def _num(x: Any) -> float | None:
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
+    return None if x is None else json_float(float(x))
 
 
 def _fields(task: str, r: Any, gs: GraphSet) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -284,10 +280,6 @@ def dask_setup(worker: Any) -> None:
 
 
 # ---------------------------------------------------------------------------- the record
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
-
-
 def _atomic_write(path: Path, data: bytes) -> None:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "wb") as f:
@@ -391,6 +383,20 @@ def read_table(path: str | Path) -> list[dict[str, Any]]:
     ------
     SweepError
         No table there, or not a sweep's table.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> out = Path(tempfile.mkdtemp())
+    >>> _write_table(out / "results.parquet", [{"id": "3f2a", "task": "max-h", "n": 5,
+    ...                                          "m": 2, "status": "ok", "h_lo": 0.75}])
+    >>> row = read_table(out)[0]                 # the directory or the file itself
+    >>> row["id"], row["n"], row["h_lo"], row["verdict"]
+    ('3f2a', 5, 0.75, None)
+    >>> read_table(out / "elsewhere")            # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    lmicons.errors.SweepError: .../elsewhere: no results table (run the sweep first)
     """
     import pyarrow as pa  # noqa: PLC0415
     import pyarrow.parquet as pq  # noqa: PLC0415
@@ -814,14 +820,10 @@ def _submit(study: Study, todo: list[Any], out: Path, log: _RowLog, bar: _Bar,
                 try:
                     res = fut.result()
                 except Exception as exc:  # noqa: BLE001 - the task's own failure
-                    name = type(exc).__name__
-                    if name == "CancelledError":
+                    res = _failed(row.id, exc)
+                    if res is None:
                         state["lost"] += 1
                         continue
-                    why = (" (the worker running it died repeatedly)"
-                           if name == "KilledWorker" else "")
-                    res = {"id": row.id, "files": {},
-                           "fields": {"status": "error", "error": f"{name}: {exc}{why}"[:4000]}}
                 fut.release()
                 with _quiet_sigint(reraise=True):
                     rec = _record(out, log, row, meta, res)
@@ -833,6 +835,27 @@ def _submit(study: Study, todo: list[Any], out: Path, log: _RowLog, bar: _Bar,
                 bar.note("interrupted: cancelling the pending tasks; recorded rows stay")
                 client.cancel(futures)
             raise
+
+
+def _failed(row_id: str, exc: BaseException) -> dict[str, Any] | None:
+    """The error row of a task whose future raised; None for a cancelled task (lost: not
+    recorded, so the next run computes it).
+
+    Examples
+    --------
+    >>> from distributed.client import FutureCancelledError
+    >>> _failed("x", FutureCancelledError("k", reason="cluster restarted")) is None
+    True
+    >>> _failed("x", RuntimeError("boom"))["fields"]["error"]
+    'RuntimeError: boom'
+    """
+    # distributed's FutureCancelledError is one, under another name
+    if isinstance(exc, concurrent.futures.CancelledError):
+        return None
+    name = type(exc).__name__
+    why = " (the worker running it died repeatedly)" if name == "KilledWorker" else ""
+    return {"id": row_id, "files": {},
+            "fields": {"status": "error", "error": f"{name}: {exc}{why}"[:4000]}}
 
 
 def _record(out: Path, log: _RowLog, row: Any, meta: Mapping[str, Any],
@@ -847,7 +870,7 @@ def _record(out: Path, log: _RowLog, row: Any, meta: Mapping[str, Any],
         _atomic_write(out / "certificates" / fname,
                       (json.dumps(data, separators=(",", ":")) + "\n").encode())
         rec[kind] = f"certificates/{fname}"
-    rec["finished"] = _now()
+    rec["finished"] = now()
     log.append(rec)
     return rec
 

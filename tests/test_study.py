@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import inspect
 import io
 import json
 import re
@@ -227,6 +226,7 @@ BAD = [
     ("task: max-h\ngraph: {files: x}\n", "graph: unknown key (keys: name, description"),
     ("graphs: {files: x}\n", "task: missing"),
     ("task: maxh\ngraphs: {files: x}\n", "task: 'maxh' is not one of max-h, certify, rate"),
+    ("task: [max-h]\ngraphs: {files: x}\n", "task: ['max-h'] is not one of max-h, certify"),
     ("task: certify\ngraphs: {files: x}\n", "h: missing (task certify runs at one h)"),
     ("task: max-h\nh: 0.5\ngraphs: {files: x}\n", "h: 0.5 is not used by task max-h"),
     ("task: rate\nh: -0.5\ngraphs: {files: x}\n", "h: -0.5 is not > 0"),
@@ -317,7 +317,6 @@ def test_options_are_checked_against_the_current_signature(monkeypatch):
     base = {"task": "max-h", "graphs": {"family": "random-directed", "n": 3, "m": 1, "p": 1}}
     s = lmicons.Study.from_dict({**base, "options": {"smoothing": 2, "rtol": 1e-3}})
     assert s.options == {"smoothing": 2, "rtol": 1e-3}
-    assert "smoothing" in inspect.signature(max_certified_h).parameters
     with pytest.raises(StudyError, match="options.smoothing: 'two' is not an integer"):
         lmicons.Study.from_dict({**base, "options": {"smoothing": "two"}})
     monkeypatch.setitem(TASKS, "max-h", real)

@@ -185,7 +185,14 @@ def test_a_second_run_computes_nothing(swept, cluster, hooks):
     bad = next(r.id for r in study.rows if r.graph_set.name == RAISES)
     assert res.computed == 1 and traced(hooks) == trace + [bad]
     ids = [r["id"] for r in read_table(out)]
-    assert sorted(ids) == sorted(r.id for r in study.rows) and len(set(ids)) == 21
+    assert ids == [r.id for r in study.rows]
+    # the record: one line more, for the retried row, and the newest line is what counts
+    lines = [json.loads(x) for x in (out / "rows.jsonl").read_text().splitlines()]
+    assert len(lines) == 22 and lines[-1]["id"] == bad
+    assert [x["id"] for x in lines[:-1]] == [json.loads(x)["id"] for x in
+                                             before.decode().splitlines()]
+    assert next(r for r in read_table(out) if r["id"] == bad)["finished"] == \
+        lines[-1]["finished"]
 
 
 def test_report_redraws_table_and_figure_from_the_table_alone(swept, tmp_path):
