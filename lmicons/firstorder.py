@@ -256,11 +256,13 @@ class FirstOrderCQLF:
 
     Notes
     -----
-    A returned ``"optimal"`` means: the margin is positive at the returned ``P`` (a
-    proposal, checked exactly later), or the smoothing weights give a floating-point dual
-    bound below zero (then ``margin`` is that bound, ``dt_duals`` the weights). Anything
-    else is ``"optimal_inaccurate"`` (no information). As for Clarabel, the generators are
-    scaled by ``sigma = max_s ||Lbar_s||_2`` inside.
+    A returned ``"optimal"`` means only that the ascent ran: a positive ``margin`` makes the
+    returned ``P`` a proposal (checked exactly later); a non-positive one is no claim that
+    no CQLF exists (``claims_infeasibility = False``: the engine never lowers a proved or
+    claimed upper end on it; the upper end comes from the dual search, proved exactly).
+    ``dt_duals`` are the smoothing weights. ``"solver_error"``: the iteration budget is
+    spent. As for Clarabel, the generators are scaled by ``sigma = max_s ||Lbar_s||_2``
+    inside.
     """
 
     solver_name = "first-order"
@@ -418,9 +420,9 @@ class FirstOrderCQLF:
         Returns
         -------
         SolveOutcome
-            ``status`` ``"optimal"`` with a positive margin (a candidate ``P``) or a negative
-            floating-point dual bound (``dt_duals`` holds the weights); ``"optimal_inaccurate"``
-            when neither was reached; ``"solver_error"`` when the iteration budget is spent.
+            ``status`` ``"optimal"`` when the ascent ran (``margin`` its smoothed value at
+            ``P``: positive, a candidate; otherwise no claim), ``dt_duals`` the smoothing
+            weights; ``"solver_error"`` when the iteration budget is spent.
         """
         t0 = time.perf_counter()
         self.solves += 1

@@ -42,7 +42,7 @@ from .bounds import analytic_bounds, nonlinear_protocol_bound
 from .counterexample import Counterexample
 from .cycles import check_cycle, cycle_str
 from .disproof import dt_mode_disproof, h_nec_upper, rate_disproof, spanning_tree_disproof
-from .engine import check_rtol
+from .engine import _INFEASIBLE, check_rtol
 from .errors import ArgumentError
 from .exact import (
     decimal_str,
@@ -340,7 +340,7 @@ class _Bisection:
                  max_solves: int, steps: list[SearchStep], progress: Progress | None) -> None:
         self.name, self._solve, self._own = name, solve, own
         self.lo, self.hi, self.rtol, self.max_solves = lo, hi, rtol, max_solves
-        self.hi_claimed = False
+        self.claim: float | None = None   # lowest level the solver claims no certificate at
         self.hi_limit = hi
         self.steps, self.progress = steps, progress
         self.pool: list[tuple[float, _Cand]] = []
@@ -364,12 +364,15 @@ class _Bisection:
             else:
                 note = "the candidate certifies nothing here"
             self.lo = max(self.lo, theta, own if own is not None and math.isfinite(own) else 0)
-        elif out.accurate:
-            self.hi, self.hi_claimed = theta, True
+        elif out.accurate and out.margin is not None and out.margin < _INFEASIBLE:
+            self.hi = theta
+            self.claim = theta if self.claim is None else min(self.claim, theta)
             note = "no S-procedure certificate at this level (solver claim)"
         else:
-            self.hi, self.hi_claimed = theta, True
-            note = "no answer: taken as the upper end (a solver claim)"
+            # no answer, or a margin within rounding of 0: not a claim about this level,
+            # but the bisection does not look above it again
+            self.hi = theta
+            note = "no information: the bisection stays below this level (not a claim)"
         step = SearchStep(len(self.steps) + 1, kind, theta, out.status, out.margin, own,
                           max(self.best, 0.0), self.hi, out.seconds,
                           f"[{self.name}] {note}".strip())
@@ -524,8 +527,8 @@ def max_certified_h_sector(
         bis.run(first=h_nec * (1 - 0.5 * rtol))
         solves = prob.solves
         cert, res = _certify_pool(bis, build, rtol)
-        if bis.hi_claimed and bis.hi < nec_up:
-            hi, basis = bis.hi, "s-procedure"
+        if bis.claim is not None and bis.claim < nec_up:
+            hi, basis = bis.claim, "s-procedure"
     seconds = time.perf_counter() - t0
     common: dict[str, Any] = dict(graph_set=gs.name, h_hi_proved=nec_up,
                                   h_hi_proved_basis="h_nec/gamma2", sector=sec)

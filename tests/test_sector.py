@@ -456,13 +456,18 @@ TAMPERS = {
     "sector": lambda d: d["sector"].__setitem__("gamma2", "11/10"),
     "h": lambda d: d.__setitem__("h", str(Fraction(d["h"]) * Fraction(1001, 1000))),
     "weight": _bump_weight,
+    "gamma1 lower": lambda d: d["sector"].__setitem__(
+        "gamma1", str(Fraction(d["sector"]["gamma1"]) / 4)),     # a wider class
+    "rho_c": lambda d: d.__setitem__("rho_c", "1"),
+    "kappa": lambda d: d.__setitem__("kappa", "1/100"),
 }
 
 
 @pytest.mark.parametrize("what", sorted(TAMPERS))
 @pytest.mark.parametrize("which", ["closed form", "S-procedure"])
 def test_tampering_with_a_sector_certificate_fails(tmp_path, what, which, ex1_max_h, ex2_max_h):
-    """Each part of a sector certificate matters: P, a multiplier, the sector, h, a weight."""
+    """Each part of a sector certificate matters: P, a multiplier, the sector (either end),
+    h, the rates, a weight."""
     cert = (ex2_max_h if which == "closed form" else ex1_max_h).certificate
     p = cert.save(tmp_path / "ok.json")
     assert lmicons.check(p).valid
@@ -487,12 +492,23 @@ def test_malformed_sector_certificates(tmp_path, ex2_max_h):
 
 
 def test_tampering_with_a_sector_counterexample_fails(tmp_path, pair_max_h):
-    """A gain outside the sector or a smaller h makes the counterexample invalid."""
+    """A gain outside the sector (either side), a narrower sector, a smaller h, another cycle
+    or lighter weights make the counterexample invalid."""
     cex = pair_max_h.counterexample
     p = cex.save(tmp_path / "cex.json")
     assert lmicons.check(p).valid
     d = cex.to_dict()
+
+    def lighter(d):
+        for A in (g["adjacency"] for g in d["graph_set"]["graphs"].values()):
+            for row in A:
+                row[:] = [str(Fraction(x) / 2) for x in row]
+
     for change in (lambda d: d.__setitem__("gain", "11/10"),
+                   lambda d: d.__setitem__("gain", "1/4"),
+                   lambda d: d["sector"].__setitem__("gamma2", "9/10"),
+                   lambda d: d.__setitem__("cycle", [["DT", "G1"]]),
+                   lighter,
                    lambda d: d.__setitem__("h", str(Fraction(d["h"]) * Fraction(9, 10)))):
         e = copy.deepcopy(d)
         change(e)
