@@ -34,7 +34,6 @@ from typing import Any
 
 import flint
 import numpy as np
-import scipy.optimize
 
 from .cycles import cycle_str, parse_cycle
 from .errors import ArgumentError
@@ -43,6 +42,7 @@ from .exact import to_level as _to_level
 from .graphs import GraphSet
 from .jsonio import now
 from .polytope import PolytopeCertificate
+from .polytope_lp import AbscoNorm, Membership
 from .subspace import rational_reduced
 
 __all__ = ["PolytopeAttempt", "build_polytope", "cycle_crossing", "leading_eigenvalue",
@@ -52,6 +52,8 @@ __all__ = ["PolytopeAttempt", "build_polytope", "cycle_crossing", "leading_eigen
 # when every other eigenvalue has modulus <= (1 - _GAP) times it
 _REAL = 1e-10
 _GAP = 1e-6
+# a vertex is dropped as interior when its norm in the polytope of the others is <= 1 - this
+_INTERIOR = 1e-9
 
 
 def _float_lrat(gs: GraphSet) -> list[np.ndarray]:
@@ -192,17 +194,6 @@ def cycle_crossing(gs: GraphSet, cycle: Any, *, hi: float | None = None, grid: i
     return None
 
 
-def _lp_norm(V: np.ndarray, w: np.ndarray) -> tuple[float, np.ndarray | None]:
-    """``min sum |c|`` subject to ``V c = w`` (HiGHS); ``(inf, None)`` when infeasible."""
-    M = V.shape[1]
-    res = scipy.optimize.linprog(
-        np.ones(2 * M), A_eq=np.hstack([V, -V]), b_eq=w, bounds=(0, None), method="highs",
-        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10})
-    if res.status != 0 or res.x is None:
-        return math.inf, None
-    return float(res.fun), res.x[:M] - res.x[M:]
-
-
 @dataclass(frozen=True)
 class PolytopeAttempt:
     """One build of an invariant polytope at one ``h`` (float growth and exact rounding).
@@ -252,36 +243,99 @@ def _orbit(B: Sequence[np.ndarray], idx: Sequence[int], v0: np.ndarray) -> list[
     return verts
 
 
-def _grow(B: Sequence[np.ndarray], verts: list[np.ndarray], new: list[np.ndarray], *,
-          max_vertices: int, max_generations: int, max_lps: int, tol: float, lps: int = 0
-          ) -> tuple[list[np.ndarray] | None, int, int, str]:
-    """Grow ``absco(verts)`` by the images of the newest vertices until none is outside;
-    (vertices or None, generations, LPs, why)."""
-    for gen in range(1, max_generations + 1):
-        nxt = []
-        for x in new:
-            for Bs in B:
-                if lps >= max_lps:
-                    return None, gen, lps, f"LP budget spent ({max_lps} LPs, {len(verts)} vertices)"
-                y = Bs @ x
-                val, _ = _lp_norm(np.array(verts).T, y)
-                lps += 1
-                if val > 1 + tol:
-                    verts.append(y)
-                    nxt.append(y)
-                    if len(verts) > max_vertices:
-                        return None, gen, lps, (f"vertex budget spent (more than {max_vertices} "
-                                                f"vertices after {gen} generation(s))")
-        if not nxt:
-            return verts, gen, lps, "invariant"
-        new = nxt
-    return None, max_generations, lps, (f"generation budget spent ({max_generations} "
-                                        f"generations, {len(verts)} vertices)")
+class _Growth:
+    """The float growth: the vertices (an :class:`AbscoNorm`), and for every vertex and mode
+    the representation of its image found when it was tested (reused by the exact step)."""
+
+    def __init__(self, B: Sequence[np.ndarray], *, max_vertices: int, max_generations: int,
+                 max_lps: int, tol: float) -> None:
+        self.B = list(B)
+        self.poly = AbscoNorm(B[0].shape[0])
+        self.reps: list[dict[int, Membership]] = [{} for _ in self.B]
+        self.max_vertices, self.max_generations = max_vertices, max_generations
+        self.max_lps, self.tol = max_lps, tol
+        self.lps = 0
+        self.generations = 0
+
+    def add(self, vs: Sequence[np.ndarray]) -> list[int]:
+        return [self.poly.add(v) for v in vs]
+
+    def grow(self, new: list[int]) -> str | None:
+        """Grow ``absco(V)`` by the images of the vertices ``new`` until none is outside;
+        None when invariant, else why it stopped (a budget)."""
+        poly, tol = self.poly, self.tol
+        for _ in range(self.max_generations):
+            self.generations += 1
+            X = poly.V[:, new]
+            W = np.hstack([Bs @ X for Bs in self.B])
+            src = [(s, j) for s in range(len(self.B)) for j in new]
+            # the images most likely outside first: they may swallow the rest
+            order = np.argsort(-poly.lower(W), kind="stable")
+            nxt: list[int] = []
+            for t in order:
+                if self.lps >= self.max_lps:
+                    return f"LP budget spent ({self.max_lps} LPs, {poly.M} vertices)"
+                w = W[:, t]
+                m = poly.norm(w, outside_above=1 + tol)
+                self.lps += 1
+                s, j = src[t]
+                if m.value > 1 + tol:
+                    k = poly.add(w)
+                    m = Membership(1.0, np.array([k]), np.array([1.0]), "vertex")
+                    nxt.append(k)
+                    if self.max_vertices < poly.M:
+                        return (f"vertex budget spent (more than {self.max_vertices} vertices "
+                                f"after {self.generations} generation(s))")
+                self.reps[s][j] = m
+            if not nxt:
+                return None
+            new = nxt
+        return (f"generation budget spent ({self.max_generations} generations, {poly.M} "
+                "vertices)")
+
+    def prune(self) -> int:
+        """Drop the vertices strictly inside the polytope of the others (Mejstrik's removal
+        of interior vertices: the polytope stays the same set, so it stays invariant) and
+        re-solve the images whose representations used them; the number dropped (0 when
+        the LP budget runs out first: the polytope is kept as it was)."""
+        poly = self.poly
+        gone = np.zeros(poly.M, dtype=bool)
+        for j in range(poly.M):
+            if self.lps >= self.max_lps:
+                break
+            gone[j] = True
+            # a vertex on a known facet is answered by the bound, without an LP
+            m = poly.norm(poly.V[:, j], outside_above=1 - _INTERIOR,
+                          inside_below=1 - _INTERIOR, exclude=gone)
+            self.lps += 1
+            gone[j] = m.value <= 1 - _INTERIOR
+        if not gone.any():
+            return 0
+        new, remap = poly.subset(~gone)
+        reps: list[dict[int, Membership]] = []
+        for Bs, old in zip(self.B, self.reps, strict=True):
+            out: dict[int, Membership] = {}
+            for j, m in old.items():
+                if gone[j]:
+                    continue
+                if m.cols.size and not gone[m.cols].any():
+                    out[int(remap[j])] = Membership(m.value, remap[m.cols], m.coef, m.how)
+                    continue
+                if self.lps >= self.max_lps:
+                    return 0
+                m2 = new.norm(Bs @ new.V[:, remap[j]], inside_below=1 + self.tol)
+                self.lps += 1
+                if not m2.value <= 1 + self.tol:
+                    return 0                     # rounding noise: keep the polytope as it was
+                out[int(remap[j])] = m2
+            reps.append(out)
+        self.poly, self.reps = new, reps
+        return int(gone.sum())
 
 
-def _complement(verts: list[np.ndarray], N: int) -> np.ndarray:
-    """An orthonormal basis (columns) of the complement of the vertices' span."""
-    U, sv, _ = np.linalg.svd(np.array(verts).T, full_matrices=True)
+def _complement(V: np.ndarray, N: int) -> np.ndarray:
+    """An orthonormal basis (columns) of the complement of the span of the columns of ``V``."""
+    U, sv, _ = np.linalg.svd(V, full_matrices=V.shape[1] < N)
     rank = int(np.sum(sv > 1e-9 * sv[0])) if len(sv) else 0
     return U[:, rank:N]
 
@@ -302,47 +356,50 @@ def _round_vertices(V: np.ndarray, bits: int) -> list[list[Fraction]]:
 
 def _basis(Vf: np.ndarray, order: Sequence[int]) -> list[int]:
     """Up to N columns of ``Vf``: first those in ``order`` that add a direction, then the
-    remaining columns with the largest component outside the span (pivoted Gram-Schmidt)."""
+    columns with the largest component outside the span (pivoted Gram-Schmidt, all columns
+    measured at once: ``O(N M)`` per added column)."""
     N, M = Vf.shape
     chosen: list[int] = []
     Q = np.zeros((N, 0))
-
-    def residual(j: int) -> np.ndarray:
-        x = Vf[:, j]
-        return x - Q @ (Q.T @ x)
-
     for j in order:
-        r = residual(j)
-        if np.linalg.norm(r) > 1e-8 * np.linalg.norm(Vf[:, j]):
-            chosen.append(j)
+        x = Vf[:, j]
+        r = x - Q @ (Q.T @ x)
+        if np.linalg.norm(r) > 1e-8 * np.linalg.norm(x):
+            chosen.append(int(j))
             Q = np.hstack([Q, (r / np.linalg.norm(r))[:, None]])
         if len(chosen) == N:
             return chosen
-    rest = [j for j in range(M) if j not in chosen]
-    while len(chosen) < N and rest:
-        norms = [np.linalg.norm(residual(j)) / max(np.linalg.norm(Vf[:, j]), 1e-300)
-                 for j in rest]
-        j = rest.pop(int(np.argmax(norms)))
-        r = residual(j)
-        if np.linalg.norm(r) == 0:
+    size = np.maximum(np.linalg.norm(Vf, axis=0), 1e-300)
+    while len(chosen) < N:
+        R = Vf - Q @ (Q.T @ Vf)
+        rel = np.linalg.norm(R, axis=0) / size
+        rel[chosen] = -1.0
+        j = int(np.argmax(rel))
+        if rel[j] <= 0:
             break
         chosen.append(j)
-        Q = np.hstack([Q, (r / np.linalg.norm(r))[:, None]])
+        Q = np.hstack([Q, (R[:, j] / np.linalg.norm(R[:, j]))[:, None]])
     return chosen
 
 
+_ZERO = Fraction(0)
+
+
 def _exact_coefficients(Vq: flint.fmpq_mat, Vf: np.ndarray, w: flint.fmpq_mat,
-                        cf: np.ndarray | None, fallback: list[int]
-                        ) -> tuple[list[Fraction], bool, bool]:
-    """Exact ``c`` with ``V c = w``: solved on the LP solution's support, completed to a
-    basis; the fixed basis ``fallback`` when that system is singular.
-    (c, used the fallback, the support was completed)."""
+                        rep: Membership | None, fallback: list[int]
+                        ) -> tuple[tuple[Fraction, ...], Fraction, bool, bool]:
+    """Exact ``c`` with ``V c = w``: solved on the support of the float representation
+    ``rep`` (largest coefficients first), completed to a basis; the fixed basis ``fallback``
+    when that system is singular. (c, sum |c|, used the fallback, the support was
+    completed)."""
     N, M = Vf.shape
     tries = []
     support = 0
-    if cf is not None:
-        scale = max(float(np.max(np.abs(cf))), 1e-300)
-        order = [int(j) for j in np.argsort(-np.abs(cf)) if abs(cf[j]) > 1e-13 * scale]
+    if rep is not None and rep.cols.size:
+        scale = max(float(np.max(np.abs(rep.coef))), 1e-300)
+        keep = np.abs(rep.coef) > 1e-13 * scale
+        cols, coef = rep.cols[keep], rep.coef[keep]
+        order = [int(j) for j in cols[np.argsort(-np.abs(coef), kind="stable")]]
         support = len(order)
         tries.append((_basis(Vf, order), False))
     tries.append((fallback, True))
@@ -354,11 +411,21 @@ def _exact_coefficients(Vq: flint.fmpq_mat, Vf: np.ndarray, w: flint.fmpq_mat,
             x = S.solve(w)
         except ZeroDivisionError:
             continue
-        c = [Fraction(0)] * M
+        c = [_ZERO] * M
+        total = _ZERO
         for t, j in enumerate(cols):
             c[j] = Fraction(int(x[t, 0].p), int(x[t, 0].q))
-        return c, fb, not fb and support < N
+            total += abs(c[j])
+        return tuple(c), total, fb, not fb and support < N
     raise ZeroDivisionError("no nonsingular basis of vertices")   # vertices span: unreachable
+
+
+def _work(counts: dict[str, int]) -> str:
+    """The membership tests by how they were answered, in words."""
+    return (f"{counts['bound']} outside by a facet, {counts['inside']} inside by a "
+            f"representation, {counts['facet']} optimal on a known facet, "
+            f"{counts['dual'] + counts['primal']} by warm dual/primal simplex "
+            f"({counts['pivots']} pivots in all), {counts['highs']} by HiGHS")
 
 
 def build_polytope(
@@ -371,6 +438,7 @@ def build_polytope(
     max_lps: int = 20000,
     tol: float = 1e-10,
     bits: int = 40,
+    prune: bool = True,
 ) -> PolytopeAttempt:
     """Grow an invariant polytope from a candidate cycle at ``h`` and round it exactly.
 
@@ -388,6 +456,10 @@ def build_polytope(
         for it: its unscaled coefficient sum is ``<= rho (1 + tol)``).
     bits : int
         Vertices are rounded to dyadic rationals with ``bits`` significant bits.
+    prune : bool
+        Drop the vertices found strictly inside the polytope of the others once it is
+        invariant (one membership test each; the polytope is the same set, the certificate
+        smaller and its check, quadratic in the vertices, faster).
 
     Returns
     -------
@@ -429,30 +501,32 @@ def build_polytope(
     N = gs.n - 1
     A = [np.eye(N) - float(hq) * L for L in lrats]
     B = [a / r for a in A]
-    budget = {"max_vertices": max_vertices, "max_generations": max_generations,
-              "max_lps": max_lps, "tol": tol}
-    orbit = _orbit(B, idx, v0)
-    verts, gens, lps, status = _grow(B, list(orbit), list(orbit), **budget)
+    growth = _Growth(B, max_vertices=max_vertices, max_generations=max_generations,
+                     max_lps=max_lps, tol=tol)
+    status = growth.grow(growth.add(_orbit(B, idx, v0)))
     extra = 0
-    if verts is not None and _complement(verts, N).shape[1]:
+    if status is None and _complement(growth.poly.V, N).shape[1]:
         # the orbit spans a common invariant subspace (e.g. one eigenvector of a single
         # map): add small vectors across its complement, whose orbits decay into the
         # polytope when the cycle is dominant (the extra vertices of Mejstrik's algorithm)
-        scale = 1e-2 * min(np.linalg.norm(v) for v in verts)
-        more = [scale * u for u in _complement(verts, N).T]
+        scale = 1e-2 * float(np.min(np.linalg.norm(growth.poly.V, axis=0)))
+        more = [scale * u for u in _complement(growth.poly.V, N).T]
         extra = len(more)
-        verts, g2, lps, status = _grow(B, verts + more, more, lps=lps, **budget)
-        gens += g2
-    if verts is None:
-        return fail(f"no invariant polytope within the budget: {status}", generations=gens,
-                    lps=lps, rho=r)
-    Vf = np.array(verts).T
+        status = growth.grow(growth.add(more))
+    if status is not None:
+        return fail(f"no invariant polytope within the budget: {status}",
+                    generations=growth.generations, lps=growth.lps, rho=r)
+    grown = growth.poly.M
+    pruned = growth.prune() if prune else 0
+    gens, lps = growth.generations, growth.lps
+    Vf = growth.poly.V.copy()
     M = Vf.shape[1]
     if np.linalg.matrix_rank(Vf) < N:
         return fail(f"the invariant polytope spans only {np.linalg.matrix_rank(Vf)} of {N} "
                     "dimensions (a common invariant subspace): its gauge is not a norm",
                     vertices=M, generations=gens, lps=lps, rho=r)
-    # exact step: dyadic vertices, exact maps, memberships re-solved on the LP supports
+    # exact step: dyadic vertices, exact maps, every membership re-solved exactly on the
+    # support the float growth found for it (no LP is solved again)
     Vrat = _round_vertices(Vf, bits)
     Vr = np.array([[float(x) for x in v] for v in Vrat]).T
     Vq = fmpq_matrix([[Vrat[j][i] for j in range(M)] for i in range(N)])
@@ -461,23 +535,20 @@ def build_polytope(
                     lps=lps, rho=r)
     fallback = _basis(Vr, range(M))
     hf = flint.fmpq(hq.numerator, hq.denominator)
-    Ar = [np.eye(N) - float(hq) * L for L in lrats]
     coeffs = []
     worst = Fraction(0)
     n_fallback = n_completed = 0
-    for name, Lq, Af in zip(gs.graph_names, rational_reduced(gs), Ar, strict=True):
+    for name, Lq, reps in zip(gs.graph_names, rational_reduced(gs), growth.reps, strict=True):
         Aq = identity(N) - Lq * hf
         W = Aq * Vq
         rows = []
         for j in range(M):
-            _, cf = _lp_norm(Vr, Af @ Vr[:, j])
-            lps += 1
-            c, fb, completed = _exact_coefficients(
-                Vq, Vr, flint.fmpq_mat(N, 1, [W[i, j] for i in range(N)]), cf, fallback)
+            c, total, fb, completed = _exact_coefficients(
+                Vq, Vr, flint.fmpq_mat(N, 1, [W[i, j] for i in range(N)]), reps[j], fallback)
             n_fallback += fb
             n_completed += completed
-            worst = max(worst, sum((abs(x) for x in c), Fraction(0)))
-            rows.append(tuple(c))
+            worst = max(worst, total)
+            rows.append(c)
         coeffs.append((name, tuple(rows)))
     lam = round_up(float_above(worst), 12)
     stats = {"vertices": M, "generations": gens, "lps": lps, "rho": r}
@@ -486,9 +557,12 @@ def build_polytope(
                     "1 after rounding (build further below the crossing)", **stats)
     how = (f"invariant polytope (Guglielmi-Protasov) from the cycle's leading eigenvector, "
            f"{M} vertices" + (f" ({extra} added across a common invariant subspace)" if extra
-                               else "") + f", {gens} generations, {lps} LPs (HiGHS); "
+                               else "")
+           + (f" ({pruned} of the {grown} grown dropped as interior)" if pruned else "")
+           + f", {gens} generations, {lps} membership tests "
+           f"({_work(growth.poly.counts)}); "
            f"dyadic vertices ({bits} bits), "
-           f"memberships re-solved exactly on the LP supports"
+           f"memberships re-solved exactly on the supports the float growth found"
            + (f" ({n_completed} degenerate supports completed to a basis of vertices)"
               if n_completed else "")
            + (f" ({n_fallback} on a fixed basis of vertices)" if n_fallback else ""))
