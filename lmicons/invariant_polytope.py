@@ -245,7 +245,13 @@ def _orbit(B: Sequence[np.ndarray], idx: Sequence[int], v0: np.ndarray) -> list[
 
 class _Growth:
     """The float growth: the vertices (an :class:`AbscoNorm`), and for every vertex and mode
-    the representation of its image found when it was tested (reused by the exact step)."""
+    the representation of its image found when it was tested (reused by the exact step).
+
+    Once the polytope is invariant, the vertices found strictly inside the polytope of the
+    others are dropped (Mejstrik's removal of interior vertices): the polytope stays the same
+    set. (Dropping the new vertices after each generation, so that their images need no test,
+    was measured: on a 10-agent ring with chords 6 of 2114 were interior then, 534 at the
+    end - the early vertices are the ones later swallowed.)"""
 
     def __init__(self, B: Sequence[np.ndarray], *, max_vertices: int, max_generations: int,
                  max_lps: int, tol: float) -> None:
@@ -256,6 +262,7 @@ class _Growth:
         self.max_lps, self.tol = max_lps, tol
         self.lps = 0
         self.generations = 0
+        self.dropped = 0
 
     def add(self, vs: Sequence[np.ndarray]) -> list[int]:
         return [self.poly.add(v) for v in vs]
@@ -263,9 +270,10 @@ class _Growth:
     def grow(self, new: list[int]) -> str | None:
         """Grow ``absco(V)`` by the images of the vertices ``new`` until none is outside;
         None when invariant, else why it stopped (a budget)."""
-        poly, tol = self.poly, self.tol
+        tol = self.tol
         for _ in range(self.max_generations):
             self.generations += 1
+            poly = self.poly
             X = poly.V[:, new]
             W = np.hstack([Bs @ X for Bs in self.B])
             src = [(s, j) for s in range(len(self.B)) for j in new]
@@ -290,26 +298,28 @@ class _Growth:
             if not nxt:
                 return None
             new = nxt
-        return (f"generation budget spent ({self.max_generations} generations, {poly.M} "
-                "vertices)")
+        return (f"generation budget spent ({self.max_generations} generations, "
+                f"{self.poly.M} vertices)")
 
     def prune(self) -> int:
-        """Drop the vertices strictly inside the polytope of the others (Mejstrik's removal
-        of interior vertices: the polytope stays the same set, so it stays invariant) and
-        re-solve the images whose representations used them; the number dropped (0 when
-        the LP budget runs out first: the polytope is kept as it was)."""
+        """Drop every vertex strictly inside the polytope of the others (one membership
+        each, while the LP budget lasts) and re-solve the images whose representations used
+        them; the number dropped (0 when the budget or rounding does not allow it: the
+        polytope is kept as it was)."""
         poly = self.poly
         gone = np.zeros(poly.M, dtype=bool)
         for j in range(poly.M):
             if self.lps >= self.max_lps:
                 break
             gone[j] = True
-            # a vertex on a known facet is answered by the bound, without an LP
+            # a vertex on a known facet is answered by the bound, without pivots
             m = poly.norm(poly.V[:, j], outside_above=1 - _INTERIOR,
                           inside_below=1 - _INTERIOR, exclude=gone)
             self.lps += 1
             gone[j] = m.value <= 1 - _INTERIOR
-        if not gone.any():
+        redo = sum(1 for old in self.reps for j, m in old.items()
+                   if not gone[j] and (not m.cols.size or gone[m.cols].any()))
+        if not gone.any() or self.lps + redo > self.max_lps:
             return 0
         new, remap = poly.subset(~gone)
         reps: list[dict[int, Membership]] = []
@@ -321,16 +331,17 @@ class _Growth:
                 if m.cols.size and not gone[m.cols].any():
                     out[int(remap[j])] = Membership(m.value, remap[m.cols], m.coef, m.how)
                     continue
-                if self.lps >= self.max_lps:
-                    return 0
+                # substituting the dropped vertices never raises a coefficient sum, so the
+                # re-solved image is inside up to rounding (the exact step has the room)
                 m2 = new.norm(Bs @ new.V[:, remap[j]], inside_below=1 + self.tol)
                 self.lps += 1
-                if not m2.value <= 1 + self.tol:
-                    return 0                     # rounding noise: keep the polytope as it was
+                if not m2.value <= 1 + 2 * self.tol:
+                    return 0
                 out[int(remap[j])] = m2
             reps.append(out)
         self.poly, self.reps = new, reps
-        return int(gone.sum())
+        self.dropped = int(gone.sum())
+        return self.dropped
 
 
 def _complement(V: np.ndarray, N: int) -> np.ndarray:
@@ -457,9 +468,9 @@ def build_polytope(
     bits : int
         Vertices are rounded to dyadic rationals with ``bits`` significant bits.
     prune : bool
-        Drop the vertices found strictly inside the polytope of the others once it is
-        invariant (one membership test each; the polytope is the same set, the certificate
-        smaller and its check, quadratic in the vertices, faster).
+        Once the polytope is invariant, drop the vertices found strictly inside the polytope
+        of the others (one membership test each; the polytope is the same set, the
+        certificate smaller and its check, quadratic in the vertices, faster).
 
     Returns
     -------
@@ -517,7 +528,8 @@ def build_polytope(
         return fail(f"no invariant polytope within the budget: {status}",
                     generations=growth.generations, lps=growth.lps, rho=r)
     grown = growth.poly.M
-    pruned = growth.prune() if prune else 0
+    if prune:
+        growth.prune()
     gens, lps = growth.generations, growth.lps
     Vf = growth.poly.V.copy()
     M = Vf.shape[1]
@@ -558,7 +570,8 @@ def build_polytope(
     how = (f"invariant polytope (Guglielmi-Protasov) from the cycle's leading eigenvector, "
            f"{M} vertices" + (f" ({extra} added across a common invariant subspace)" if extra
                                else "")
-           + (f" ({pruned} of the {grown} grown dropped as interior)" if pruned else "")
+           + (f" ({growth.dropped} of the {grown} grown dropped as interior)"
+              if growth.dropped else "")
            + f", {gens} generations, {lps} membership tests "
            f"({_work(growth.poly.counts)}); "
            f"dyadic vertices ({bits} bits), "
