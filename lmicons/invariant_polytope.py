@@ -3,16 +3,18 @@
 Given a candidate switching cycle ``Pi`` of DT steps (a spectrum-maximizing product, found
 by a cycle search) at ``h``, :func:`build_polytope` grows the absolutely convex hull of the
 orbit of ``Pi``'s leading eigenvector under the scaled maps ``B_s = A_s / rho(Pi)^(1/k)``
-(``A_s = I - h Lrat_s``, basis ``y_i = x_i - x_n``), one LP per candidate vertex, until no
-image leaves the polytope (Guglielmi and Protasov, "Exact computation of joint spectral
-characteristics of linear operators", Found. Comput. Math. 13(1), 37-97, 2013; Mejstrik,
-"Improved invariant polytope algorithm and applications", ACM TOMS 46(3), 2020). It then
-rounds the vertices to dyadic rationals and re-solves, for every vertex ``v_j`` and mode
-``s``, the membership ``A_s v_j = sum_k c_k v_k`` exactly over the rationals on the support
-of the LP's optimal solution (completed to a basis when the solution is degenerate), and
-takes ``lambda`` as a short rational just above the largest exact sum ``sum_k |c_k|``. The
-result is a :class:`lmicons.polytope.PolytopeCertificate`, valid only if its exact check
-passes.
+(``A_s = I - h Lrat_s``, basis ``y_i = x_i - x_n``), one membership LP per image of a new
+vertex, until no image leaves the polytope (Guglielmi and Protasov, "Exact computation of
+joint spectral characteristics of linear operators", Found. Comput. Math. 13(1), 37-97,
+2013; Mejstrik, "Improved invariant polytope algorithm and applications", ACM TOMS 46(3),
+2020), and drops the vertices that ended up inside the others
+(:class:`lmicons.polytope_growth.Growth`; the LPs share one warm engine,
+:class:`lmicons.polytope_lp.AbscoNorm`). It then rounds the vertices to dyadic rationals and
+re-solves, for every vertex ``v_j`` and mode ``s``, the membership ``A_s v_j = sum_k c_k v_k``
+exactly over the rationals on the support of the representation the growth found for that
+image (completed to a basis when it has fewer than ``N`` vertices), and takes ``lambda`` as a
+short rational just above the largest exact sum ``sum_k |c_k|``. The result is a
+:class:`lmicons.polytope.PolytopeCertificate`, valid only if its exact check passes.
 
 :func:`lmicons.polytope_search.max_h_polytope` builds the polytope below a cycle's crossing
 and brackets the limit with the cycle itself.
@@ -42,7 +44,8 @@ from .exact import to_level as _to_level
 from .graphs import GraphSet
 from .jsonio import now
 from .polytope import PolytopeCertificate
-from .polytope_lp import AbscoNorm, Membership
+from .polytope_growth import Growth, complement, orbit, work_summary
+from .polytope_lp import Membership
 from .subspace import rational_reduced
 
 __all__ = ["PolytopeAttempt", "build_polytope", "cycle_crossing", "leading_eigenvalue",
@@ -52,8 +55,6 @@ __all__ = ["PolytopeAttempt", "build_polytope", "cycle_crossing", "leading_eigen
 # when every other eigenvalue has modulus <= (1 - _GAP) times it
 _REAL = 1e-10
 _GAP = 1e-6
-# a vertex is dropped as interior when its norm in the polytope of the others is <= 1 - this
-_INTERIOR = 1e-9
 
 
 def _float_lrat(gs: GraphSet) -> list[np.ndarray]:
@@ -231,126 +232,6 @@ class PolytopeAttempt:
                 "rho": self.rho, "lambda": self.lam, "seconds": self.seconds}
 
 
-def _orbit(B: Sequence[np.ndarray], idx: Sequence[int], v0: np.ndarray) -> list[np.ndarray]:
-    """``v0`` and its images along the cycle (the leading eigenvectors of its shifts)."""
-    verts = [v0]
-    x = v0
-    for i in idx[:-1]:
-        x = B[i] @ x
-        if all(min(np.max(np.abs(x - u)), np.max(np.abs(x + u))) > 1e-9 * np.max(np.abs(x))
-               for u in verts):
-            verts.append(x)
-    return verts
-
-
-class _Growth:
-    """The float growth: the vertices (an :class:`AbscoNorm`), and for every vertex and mode
-    the representation of its image found when it was tested (reused by the exact step).
-
-    Once the polytope is invariant, the vertices found strictly inside the polytope of the
-    others are dropped (Mejstrik's removal of interior vertices): the polytope stays the same
-    set. (Dropping the new vertices after each generation, so that their images need no test,
-    was measured: on a 10-agent ring with chords 6 of 2114 were interior then, 534 at the
-    end - the early vertices are the ones later swallowed.)"""
-
-    def __init__(self, B: Sequence[np.ndarray], *, max_vertices: int, max_generations: int,
-                 max_lps: int, tol: float) -> None:
-        self.B = list(B)
-        self.poly = AbscoNorm(B[0].shape[0])
-        self.reps: list[dict[int, Membership]] = [{} for _ in self.B]
-        self.max_vertices, self.max_generations = max_vertices, max_generations
-        self.max_lps, self.tol = max_lps, tol
-        self.lps = 0
-        self.generations = 0
-        self.dropped = 0
-
-    def add(self, vs: Sequence[np.ndarray]) -> list[int]:
-        return [self.poly.add(v) for v in vs]
-
-    def grow(self, new: list[int]) -> str | None:
-        """Grow ``absco(V)`` by the images of the vertices ``new`` until none is outside;
-        None when invariant, else why it stopped (a budget)."""
-        tol = self.tol
-        for _ in range(self.max_generations):
-            self.generations += 1
-            poly = self.poly
-            X = poly.V[:, new]
-            W = np.hstack([Bs @ X for Bs in self.B])
-            src = [(s, j) for s in range(len(self.B)) for j in new]
-            # the images most likely outside first: they may swallow the rest
-            order = np.argsort(-poly.lower(W), kind="stable")
-            nxt: list[int] = []
-            for t in order:
-                if self.lps >= self.max_lps:
-                    return f"LP budget spent ({self.max_lps} LPs, {poly.M} vertices)"
-                w = W[:, t]
-                m = poly.norm(w, outside_above=1 + tol)
-                self.lps += 1
-                s, j = src[t]
-                if m.value > 1 + tol:
-                    k = poly.add(w)
-                    m = Membership(1.0, np.array([k]), np.array([1.0]), "vertex")
-                    nxt.append(k)
-                    if self.max_vertices < poly.M:
-                        return (f"vertex budget spent (more than {self.max_vertices} vertices "
-                                f"after {self.generations} generation(s))")
-                self.reps[s][j] = m
-            if not nxt:
-                return None
-            new = nxt
-        return (f"generation budget spent ({self.max_generations} generations, "
-                f"{self.poly.M} vertices)")
-
-    def prune(self) -> int:
-        """Drop every vertex strictly inside the polytope of the others (one membership
-        each, while the LP budget lasts) and re-solve the images whose representations used
-        them; the number dropped (0 when the budget or rounding does not allow it: the
-        polytope is kept as it was)."""
-        poly = self.poly
-        gone = np.zeros(poly.M, dtype=bool)
-        for j in range(poly.M):
-            if self.lps >= self.max_lps:
-                break
-            gone[j] = True
-            # a vertex on a known facet is answered by the bound, without pivots
-            m = poly.norm(poly.V[:, j], outside_above=1 - _INTERIOR,
-                          inside_below=1 - _INTERIOR, exclude=gone)
-            self.lps += 1
-            gone[j] = m.value <= 1 - _INTERIOR
-        redo = sum(1 for old in self.reps for j, m in old.items()
-                   if not gone[j] and (not m.cols.size or gone[m.cols].any()))
-        if not gone.any() or self.lps + redo > self.max_lps:
-            return 0
-        new, remap = poly.subset(~gone)
-        reps: list[dict[int, Membership]] = []
-        for Bs, old in zip(self.B, self.reps, strict=True):
-            out: dict[int, Membership] = {}
-            for j, m in old.items():
-                if gone[j]:
-                    continue
-                if m.cols.size and not gone[m.cols].any():
-                    out[int(remap[j])] = Membership(m.value, remap[m.cols], m.coef, m.how)
-                    continue
-                # substituting the dropped vertices never raises a coefficient sum, so the
-                # re-solved image is inside up to rounding (the exact step has the room)
-                m2 = new.norm(Bs @ new.V[:, remap[j]], inside_below=1 + self.tol)
-                self.lps += 1
-                if not m2.value <= 1 + 2 * self.tol:
-                    return 0
-                out[int(remap[j])] = m2
-            reps.append(out)
-        self.poly, self.reps = new, reps
-        self.dropped = int(gone.sum())
-        return self.dropped
-
-
-def _complement(V: np.ndarray, N: int) -> np.ndarray:
-    """An orthonormal basis (columns) of the complement of the span of the columns of ``V``."""
-    U, sv, _ = np.linalg.svd(V, full_matrices=V.shape[1] < N)
-    rank = int(np.sum(sv > 1e-9 * sv[0])) if len(sv) else 0
-    return U[:, rank:N]
-
-
 def _dyadic(x: float, k: int) -> Fraction:
     return Fraction(round(math.ldexp(x, k))) / (1 << k) if k >= 0 else \
         Fraction(round(math.ldexp(x, k))) * (1 << -k)
@@ -431,14 +312,6 @@ def _exact_coefficients(Vq: flint.fmpq_mat, Vf: np.ndarray, w: flint.fmpq_mat,
     raise ZeroDivisionError("no nonsingular basis of vertices")   # vertices span: unreachable
 
 
-def _work(counts: dict[str, int]) -> str:
-    """The membership tests by how they were answered, in words."""
-    return (f"{counts['bound']} outside by a facet, {counts['inside']} inside by a "
-            f"representation, {counts['facet']} optimal on a known facet, "
-            f"{counts['dual'] + counts['primal']} by warm dual/primal simplex "
-            f"({counts['pivots']} pivots in all), {counts['highs']} by HiGHS")
-
-
 def build_polytope(
     gs: GraphSet,
     h: object,
@@ -461,7 +334,9 @@ def build_polytope(
     cycle : iterable of ``("DT", graph)`` steps
         The candidate spectrum-maximizing cycle (first step first).
     max_vertices, max_generations, max_lps : int
-        Work budget of the float growth (no wall clock).
+        Work budget of the float growth (no wall clock): vertices held, generations grown,
+        membership tests (each one LP, whether a facet bound, a warm simplex or HiGHS from
+        scratch answers it; the exact step solves none).
     tol : float
         An image of scaled norm ``<= 1 + tol`` is taken as inside (the exact step accounts
         for it: its unscaled coefficient sum is ``<= rho (1 + tol)``).
@@ -489,9 +364,14 @@ def build_polytope(
 
     Notes
     -----
-    Cost: one LP with ``2 M`` columns and ``N`` rows per image tested (``m`` per new vertex),
-    then ``M m`` LPs and ``M m`` exact ``N x N`` solves for the rounding. Termination needs a
-    dominant spectrum-maximizing cycle (Guglielmi-Protasov); otherwise a budget ends it.
+    Cost: one membership test per image of a new vertex (``m`` per vertex) and one per vertex
+    for the pruning, each an LP with ``2 M`` columns and ``N`` rows warm started from a stored
+    facet: ``O(N M)`` per simplex pivot, a few pivots (none when a facet bound decides it);
+    then ``M m`` exact ``N x N`` solves, and the certificate's check, which is
+    ``O(m M^2)`` rational operations on its dense ``M x M`` coefficient rows and dominates
+    from a few hundred vertices on (on a 10-agent set with 1574 vertices: growth and
+    rounding 10 s, the check 27 s of CPU). Termination needs a dominant spectrum-maximizing
+    cycle (Guglielmi-Protasov); otherwise a budget ends it.
     """
     t0 = time.perf_counter()
     hq = _to_level(h, "h")
@@ -512,16 +392,16 @@ def build_polytope(
     N = gs.n - 1
     A = [np.eye(N) - float(hq) * L for L in lrats]
     B = [a / r for a in A]
-    growth = _Growth(B, max_vertices=max_vertices, max_generations=max_generations,
+    growth = Growth(B, max_vertices=max_vertices, max_generations=max_generations,
                      max_lps=max_lps, tol=tol)
-    status = growth.grow(growth.add(_orbit(B, idx, v0)))
+    status = growth.grow(growth.add(orbit(B, idx, v0)))
     extra = 0
-    if status is None and _complement(growth.poly.V, N).shape[1]:
+    if status is None and complement(growth.poly.V, N).shape[1]:
         # the orbit spans a common invariant subspace (e.g. one eigenvector of a single
         # map): add small vectors across its complement, whose orbits decay into the
         # polytope when the cycle is dominant (the extra vertices of Mejstrik's algorithm)
         scale = 1e-2 * float(np.min(np.linalg.norm(growth.poly.V, axis=0)))
-        more = [scale * u for u in _complement(growth.poly.V, N).T]
+        more = [scale * u for u in complement(growth.poly.V, N).T]
         extra = len(more)
         status = growth.grow(growth.add(more))
     if status is not None:
@@ -573,7 +453,7 @@ def build_polytope(
            + (f" ({growth.dropped} of the {grown} grown dropped as interior)"
               if growth.dropped else "")
            + f", {gens} generations, {lps} membership tests "
-           f"({_work(growth.poly.counts)}); "
+           f"({work_summary(growth.poly.counts)}); "
            f"dyadic vertices ({bits} bits), "
            f"memberships re-solved exactly on the supports the float growth found"
            + (f" ({n_completed} degenerate supports completed to a basis of vertices)"
