@@ -323,6 +323,7 @@ def build_polytope(
     tol: float = 1e-10,
     bits: int = 40,
     prune: bool = True,
+    margin: float = 0.9,
 ) -> PolytopeAttempt:
     """Grow an invariant polytope from a candidate cycle at ``h`` and round it exactly.
 
@@ -339,13 +340,24 @@ def build_polytope(
         scratch answers it; the exact step solves none).
     tol : float
         An image of scaled norm ``<= 1 + tol`` is taken as inside (the exact step accounts
-        for it: its unscaled coefficient sum is ``<= rho (1 + tol)``).
+        for it: its unscaled coefficient sum is ``<= lambda_f (1 + tol)``).
     bits : int
         Vertices are rounded to dyadic rationals with ``bits`` significant bits.
     prune : bool
         Once the polytope is invariant, drop the vertices found strictly inside the polytope
         of the others (one membership test each; the polytope is the same set, the
         certificate smaller and its check, quadratic in the vertices, faster).
+    margin : float
+        The maps are scaled by ``lambda_f = r + margin (1 - r)``, between the cycle's growth
+        per step ``r = rho(Pi(h))^(1/k)`` and 1. ``margin = 0`` is Guglielmi and Protasov's
+        scaling (the orbit on the boundary: an extremal norm, found only when the cycle is a
+        dominant spectrum-maximizing product); a positive margin lets every scaled product
+        contract by ``r / lambda_f``, so the growth also ends where other products come
+        close to the cycle - further below the crossing, the more so. Any ``lambda_f < 1``
+        proves the claim; the rest ``(1 - margin)(1 - r)`` is the room for the rounding
+        (default 0.9: on a 10-agent set of relabelled digraph copies the polytope at
+        ``h = h_cross (1 - 2e-3)`` closed with 1698 vertices, with 1894 at margin 0.5 and
+        not within 6000 at margin 0; nearer the crossing the margin changes little).
 
     Returns
     -------
@@ -390,8 +402,11 @@ def build_polytope(
                     "so no certificate exists", rho=r)
     lrats = _float_lrat(gs)
     N = gs.n - 1
+    if not 0 <= margin < 1:
+        raise ArgumentError(f"margin must be in [0, 1), got {margin}")
     A = [np.eye(N) - float(hq) * L for L in lrats]
-    B = [a / r for a in A]
+    scale = r + margin * (1 - r)
+    B = [a / scale for a in A]
     growth = Growth(B, max_vertices=max_vertices, max_generations=max_generations,
                      max_lps=max_lps, tol=tol)
     status = growth.grow(growth.add(orbit(B, idx, v0)))

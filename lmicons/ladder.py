@@ -66,8 +66,8 @@ PC_MAX_EDGE_WORK = 3e8
 #: the polytope rung only up to this many agents (its vertices grow with the dimension)
 POLYTOPE_MAX_N = 12
 #: the polytope rung's work budget: builds, and per build vertices, generations and LPs
-POLYTOPE_BUDGET = {"max_attempts": 2, "max_vertices": 3000, "max_generations": 60,
-                   "max_lps": 16000}
+POLYTOPE_BUDGET = {"max_attempts": 2, "widen": 5000.0, "max_vertices": 3000,
+                   "max_generations": 60, "max_lps": 16000}
 #: SDP solves of one rung (its own search: midpoint, secant steps, jumps)
 RUNG_SOLVES = 12
 #: SDP solves of the whole ``"auto"`` ladder above the CQLF

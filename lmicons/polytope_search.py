@@ -17,6 +17,7 @@ from typing import Any
 
 from .counterexample import Counterexample
 from .cycles import check_cycle, step_to_list
+from .errors import ArgumentError
 from .exact import fraction_str, round_down, round_up
 from .graphs import GraphSet
 from .invariant_polytope import PolytopeAttempt, _dt_indices, build_polytope, cycle_crossing
@@ -101,6 +102,7 @@ def max_h_polytope(
     *,
     rtol: float = 1e-6,
     max_attempts: int = 8,
+    widen: float = 10.0,
     **options: Any,
 ) -> PolytopeSearchResult:
     """The largest ``h`` below a cycle's crossing that an invariant polytope proves.
@@ -113,11 +115,15 @@ def max_h_polytope(
     h_cross : float, optional
         Its crossing ``rho(Pi(h)) = 1``; found by :func:`cycle_crossing` when omitted.
     rtol : float
-        The first build is at ``h = h_cross (1 - rtol/2)``; on failure ``eps`` grows tenfold
-        (up to 0.1), and after a success the gap to the last failure is bisected (in
-        ``log eps``) while attempts remain.
+        The first build is at ``h = h_cross (1 - rtol/2)``; on failure ``eps`` grows by
+        ``widen`` (up to 0.1), and after a success the gap to the last failure is bisected
+        (in ``log eps``) while attempts remain.
     max_attempts : int
         Builds allowed (each a :func:`build_polytope`).
+    widen : float
+        The factor ``eps`` grows by after a failure (> 1). Further below the crossing the
+        polytope needs fewer vertices (:func:`build_polytope`'s ``margin``), so a large
+        factor trades bracket for success in one step.
     **options
         Passed to :func:`build_polytope` (the work budget of each build).
 
@@ -127,6 +133,11 @@ def max_h_polytope(
         The certificate at the largest ``h`` proved, the cycle checked exactly just above
         its crossing (the other side of the bracket), every attempt, and the reason.
 
+    Raises
+    ------
+    ArgumentError
+        ``widen <= 1``, or a cycle with CT steps.
+
     Examples
     --------
     >>> gs = GraphSet.example("path-3")
@@ -135,6 +146,8 @@ def max_h_polytope(
     (True, True, True)
     """
     t0 = time.perf_counter()
+    if not widen > 1:
+        raise ArgumentError(f"widen must be > 1, got {widen}")
     steps, _ = _dt_indices(gs, cycle)
     if h_cross is None:
         h_cross = cycle_crossing(gs, steps)
@@ -161,7 +174,7 @@ def max_h_polytope(
         if eps_ok is None:
             if eps >= 0.1:
                 break
-            eps = min(10 * eps, 0.1)
+            eps = min(widen * eps, 0.1)
         else:
             if eps_fail is None or eps_ok / eps_fail < 1.5:
                 break
