@@ -292,6 +292,53 @@ def test_single_mode_needs_extra_vertices():
     assert Fraction(2, 3) * (1 - Fraction(1, 10**5)) <= r.h_lo < Fraction(2, 3) <= r.h_fals
 
 
+def test_pruning_keeps_the_polytope():
+    """Dropping interior vertices keeps the same polytope: the pruned vertices are a strict
+    subset of the unpruned ones, every dropped one lies in absco(pruned) (SciPy's LP), and
+    both certificates check (also with Fractions)."""
+    gs = lmicons.GraphSet.example("directed-switching-pair")
+    full = build_polytope(gs, "0.8058", PAIR_CYCLE, prune=False)
+    kept = build_polytope(gs, "0.8058", PAIR_CYCLE)
+    assert full.certificate is not None and kept.certificate is not None
+    assert _independent_check(full.certificate) and _independent_check(kept.certificate)
+    big, small = set(full.certificate.vertices), set(kept.certificate.vertices)
+    assert small < big
+    V = np.array([[float(x) for x in v] for v in kept.certificate.vertices]).T
+    for v in big - small:
+        assert _lp_norm(V, np.array([float(x) for x in v])) <= 1 + 1e-9
+
+
+def test_margin_and_widen():
+    """A margin only changes the float scaling (both certificates check); out-of-range
+    options are errors."""
+    gs = lmicons.GraphSet.example("directed-switching-pair")
+    for margin in (0.0, 0.5):
+        a = build_polytope(gs, "0.8058", PAIR_CYCLE, margin=margin)
+        assert a.certificate is not None and _independent_check(a.certificate)
+    with pytest.raises(ArgumentError):
+        build_polytope(gs, "0.8058", PAIR_CYCLE, margin=1.0)
+    with pytest.raises(ArgumentError):
+        max_h_polytope(gs, PAIR_CYCLE, rtol=1e-5, widen=1.0)
+
+
+def test_widen_below_a_cycle_that_is_not_the_smp():
+    """The 13-step cycle of the older counterexample is not spectrum-maximizing: at its own
+    crossing no small polytope exists (the 16-step cycle diverges there, by lmicons' cycle
+    check). One step far below (widen), the margin lets a polytope close; its h is below
+    the 16-step cycle's exactly checked divergence at 0.80586."""
+    gs = lmicons.GraphSet.example("directed-switching-pair")
+    proofs = Path(__file__).resolve().parent.parent / "proofs"
+    c13 = lmicons.load_certificate(proofs / "directed-switching-pair-counterexample.json").cycle
+    assert len(c13) == 13
+    r = max_h_polytope(gs, c13, rtol=1e-6, max_attempts=2, widen=2000, max_vertices=300)
+    first, second = r.attempts
+    assert first.certificate is None and "vertex budget" in first.reason
+    assert lmicons.check_cycle(gs, first.h, PAIR_CYCLE).valid      # the 16-cycle beats it
+    assert second.certificate is not None and _independent_check(second.certificate)
+    assert abs(float(second.h) / r.h_cross - (1 - 1e-3)) < 1e-9
+    assert r.h_lo == second.h < Fraction(80586, 100000)
+
+
 # ---------------------------------------------------------------------------- random sets
 def _lyndon(m, L):
     w = [-1]
