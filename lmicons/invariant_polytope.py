@@ -55,6 +55,8 @@ __all__ = ["PolytopeAttempt", "build_polytope", "cycle_crossing", "leading_eigen
 # when every other eigenvalue has modulus <= (1 - _GAP) times it
 _REAL = 1e-10
 _GAP = 1e-6
+# options of lmicons.polytope_search.max_h_polytope that a single build ignores
+_SEARCH_OPTIONS = ("max_attempts", "widen")
 
 
 def _float_lrat(gs: GraphSet) -> list[np.ndarray]:
@@ -494,8 +496,10 @@ def polytope_certificate(gs: GraphSet, h: object, cycle: Any, **options: Any
     cycle : iterable of ``("DT", graph)`` steps
         The candidate spectrum-maximizing cycle.
     **options
-        ``max_vertices``, ``max_generations``, ``max_lps``, ``tol``, ``bits``
-        (:func:`build_polytope`).
+        ``max_vertices``, ``max_generations``, ``max_lps``, ``tol``, ``bits``, ``prune``,
+        ``margin`` (:func:`build_polytope`). The search's own options ``max_attempts`` and
+        ``widen`` (:func:`lmicons.polytope_search.max_h_polytope`) are accepted and unused
+        (one build at ``h``), so that one budget serves both.
 
     Returns
     -------
@@ -505,9 +509,10 @@ def polytope_certificate(gs: GraphSet, h: object, cycle: Any, **options: Any
     Examples
     --------
     >>> ring = GraphSet.example("directed-ring-6")
-    >>> cert, why = polytope_certificate(ring, "0.5", [("DT", "ring")])
+    >>> cert, why = polytope_certificate(ring, "0.5", [("DT", "ring")], max_attempts=2)
     >>> cert is None, why[:31]
     (True, 'the leading eigenvalue is compl')
     """
+    options = {k: v for k, v in options.items() if k not in _SEARCH_OPTIONS}
     a = build_polytope(gs, h, cycle, **options)
     return a.certificate, a.reason

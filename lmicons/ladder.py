@@ -11,9 +11,12 @@ counts only when it certifies more, so the ladder never goes down). The kinds:
 * ``"cqlf"`` - the CQLF (:mod:`lmicons.search`);
 * ``"polytope"`` - an invariant polytope built on the cycle behind ``h_fals``
   (:mod:`lmicons.polytope_search`): when that cycle is the spectrum-maximizing product (real,
-  simple and dominant leading eigenvalue), the bracket closes on the exact limit. First above
-  the CQLF on small sets, because it is the cheapest where it applies (0.05-5 s on 4-6
-  agents, benchmarks/bench_polytope.py) and decides at once where it does not;
+  simple and dominant leading eigenvalue), the bracket closes on the exact limit; where
+  other products come close, a second build half the ladder target below the crossing
+  still closes it to the target. First above the CQLF up to :data:`POLYTOPE_MAX_N` agents,
+  because it is the cheapest where it applies (0.01-0.2 s on 4-6 agents, 30-60 s at 10
+  agents with 900-1600 vertices, benchmarks/bench_polytope_scale.py) and its budget bounds
+  what it costs where it does not (the measured rule at :data:`POLYTOPE_BUDGET`);
 * ``"sos"`` - polynomial Lyapunov functions of degree ``2d`` (:mod:`lmicons.polysearch`)
   while the lifted size ``M = C(n - 2 + d, d)`` stays within :data:`MAX_LIFTED`;
 * ``"path-complete"`` - quadratic pieces on De Bruijn graphs of order 1, 2, 3
@@ -63,9 +66,20 @@ PC_MAX_ORDER = 3
 PC_MAX_UNKNOWNS = 6000
 #: first-order path-complete rungs (n >= FO_CROSSOVER) while ``m^(k+1) N^3`` stays within this
 PC_MAX_EDGE_WORK = 3e8
-#: the polytope rung only up to this many agents (its vertices grow with the dimension)
+#: the polytope rung only up to this many agents. Its vertices grow with the dimension; the
+#: measured rule (benchmarks/bench_polytope_scale.py, the cycle behind h_fals): at n = 10 the
+#: polytope closes (rings with chords: 2114 vertices grown, 1574 kept, bracket 5e-7;
+#: relabelled digraph copies: 885 kept at 2.5e-3), at n = 15 and 20 (rings with chords,
+#: |mu_2/mu| = 0.26 and 0.59) it had more than 6000 vertices after 8-13 generations even
+#: 0.25% below the crossing - there the rung would only spend its budget
 POLYTOPE_MAX_N = 12
-#: the polytope rung's work budget: builds, and per build vertices, generations and LPs
+#: the polytope rung's work budget (no seconds): two builds - at ``h_cross (1 - 5e-7)`` (the
+#: exact limit where the cycle is a dominant s.m.p.), then, if that one failed, ``widen``
+#: times further below, i.e. at half :data:`LADDER_TARGET` (the maps' margin closes
+#: polytopes there that the exact scaling cannot) - and per build at most 3000 vertices held
+#: (the certificate's exact check is quadratic in them: 27 s of CPU at 1574 vertices, the
+#: growth and rounding 10 s), 60 generations (22 used at n = 10) and 16000 membership tests
+#: (about ``m + 1`` per vertex). A failed rung at 10 agents costs about 15 s of CPU per build
 POLYTOPE_BUDGET = {"max_attempts": 2, "widen": 5000.0, "max_vertices": 3000,
                    "max_generations": 60, "max_lps": 16000}
 #: SDP solves of one rung (its own search: midpoint, secant steps, jumps)
