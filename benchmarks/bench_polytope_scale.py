@@ -30,6 +30,7 @@ Usage::
     python benchmarks/bench_polytope_scale.py                       # every row
     python benchmarks/bench_polytope_scale.py --only chords-10-3 --max-h
     python benchmarks/bench_polytope_scale.py --before 672f308 --timeout 600
+    python benchmarks/bench_polytope_scale.py --max-h-only --after-root /path/to/merged/tree
 
 Results go to benchmarks/results/polytope_scale.json (rows merged by set) and a markdown
 table is printed.
@@ -257,6 +258,9 @@ def main() -> None:
     ap.add_argument("--before", default="main", help="git ref of the 'before' code")
     ap.add_argument("--no-before", action="store_true")
     ap.add_argument("--max-h", action="store_true", help="also time the default max-h")
+    ap.add_argument("--max-h-only", action="store_true", help="time the default max-h only")
+    ap.add_argument("--after-root", default=str(ROOT),
+                    help="directory holding the 'after' lmicons/ (default: this checkout)")
     ap.add_argument("--budget", help="JSON work budget (default: the ladder's)")
     ap.add_argument("--timeout", type=float, default=900.0, help="seconds per run")
     ap.add_argument("--out", default=str(HERE / "results" / "polytope_scale.json"))
@@ -272,26 +276,31 @@ def main() -> None:
     names = args.only or ROWS
     out = Path(args.out)
     rows = json.loads(out.read_text())["rows"] if out.exists() else {}
+    after_root = Path(args.after_root)
     with tempfile.TemporaryDirectory() as tmp:
         before_root = None if args.no_before else export(args.before, Path(tmp) / "before")
         for name in names:
             cycle, facts = candidate(name)
             row = {"facts": facts, "cycle": cycle, "budget": budget}
-            if before_root is not None:
-                row["before"] = run_child(before_root, name, "polytope", cycle, budget,
-                                          args.timeout, False)
-            row["after"] = run_child(ROOT, name, "polytope", cycle, budget, args.timeout,
-                                     True)
-            if args.max_h:
+            if not args.max_h_only:
+                if before_root is not None:
+                    row["before"] = run_child(before_root, name, "polytope", cycle, budget,
+                                              args.timeout, False)
+                row["after"] = run_child(after_root, name, "polytope", cycle, budget,
+                                         args.timeout, True)
+            if args.max_h or args.max_h_only:
                 if before_root is not None:
                     row["maxh_before"] = run_child(before_root, name, "max-h", [], {},
                                                    args.timeout, False)
-                row["maxh_after"] = run_child(ROOT, name, "max-h", [], {}, args.timeout, False)
+                row["maxh_after"] = run_child(after_root, name, "max-h", [], {},
+                                              args.timeout, False)
+                row["maxh_after_root"] = str(after_root)
             old = rows.get(name, {})
             old.update(row)
             rows[name] = old
             print(json.dumps({name: row})[:2000], flush=True)
             meta = {"before": args.before, "budget": budget, "timeout": args.timeout,
+                    "after_root": str(after_root),
                     "python": platform.python_version(), "cores": os.cpu_count(),
                     "date": time.strftime("%Y-%m-%d %H:%M"),
                     "note": "one subprocess per run; seconds are wall clock on a shared "
