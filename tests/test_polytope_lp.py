@@ -140,3 +140,29 @@ def test_warm_simplex_does_the_work():
     for _ in range(20):
         w = rng.standard_normal(N)
         assert abs(P.norm(w).value - _oracle(P.V, w)) <= 1e-8 * max(1, _oracle(P.V, w))
+
+
+@given(N=st.integers(1, 6), M=st.integers(1, 16), seed=st.integers(0, 2**32 - 1))
+def test_excluded_vertices_and_subsets(N, M, seed):
+    """``exclude=`` answers for the polytope of the other vertices, and ``subset`` keeps the
+    norm of the vertices kept (with the facets whose bases it keeps): both against the
+    oracle on those columns only."""
+    rng = np.random.default_rng(seed)
+    P = AbscoNorm(N)
+    for _ in range(M):
+        P.add(rng.standard_normal(N))
+    for w in _queries(rng, P.V.copy(), 8):
+        P.norm(w)                                   # learn some facets
+    gone = rng.random(M) < 0.4
+    Q, remap = P.subset(~gone)
+    assert Q.M == int((~gone).sum()) and np.all(remap[~gone] == np.arange(Q.M))
+    assert np.all(remap[gone] == -1)
+    for w in _queries(rng, P.V[:, ~gone].copy(), 8):
+        ref = _oracle(P.V[:, ~gone], w)
+        for m in (P.norm(w, exclude=gone), Q.norm(w)):
+            if math.isinf(ref):
+                assert math.isinf(m.value)
+                continue
+            assert abs(m.value - ref) <= 1e-8 * max(1.0, ref) and m.cols.size <= N
+        e = P.norm(w, exclude=gone)
+        assert not gone[e.cols].any()                # the representation avoids them
