@@ -155,7 +155,8 @@ def test_excluded_vertices_and_subsets(N, M, seed):
         P.norm(w)                                   # learn some facets
     gone = rng.random(M) < 0.4
     Q, remap = P.subset(~gone)
-    assert Q.M == int((~gone).sum()) and np.all(remap[~gone] == np.arange(Q.M))
+    kept = int((~gone).sum())
+    assert kept == Q.M and np.all(remap[~gone] == np.arange(kept))
     assert np.all(remap[gone] == -1)
     for w in _queries(rng, P.V[:, ~gone].copy(), 8):
         ref = _oracle(P.V[:, ~gone], w)
