@@ -9,7 +9,9 @@ pairs. Then, each in its own subprocess with a timeout:
   ref (default ``main``, exported with ``git archive``);
 * ``after``: the same call with this checkout's code;
 
-both with the same work budget (default: this checkout's ``lmicons.ladder.POLYTOPE_BUDGET``).
+both with the same work budget (default: this checkout's ``lmicons.ladder.POLYTOPE_BUDGET``;
+for code without its ``widen`` option the same schedule of builds is replayed, one
+``max_h_polytope`` call of one build each).
 With ``--max-h`` the default ``lmicons.max_certified_h(gs)`` (the ladder as users run it) is
 timed too, before and after.
 
@@ -109,6 +111,29 @@ def candidate(name: str) -> tuple[list, dict]:
     return [step_to_list(s) for s in cyc], facts
 
 
+def _search(gs, cycle: list, budget: dict):
+    """``max_h_polytope(gs, cycle, None, rtol=1e-6, **budget)``; for code without the
+    ``widen`` option (main before this branch) its schedule is replayed: one build at
+    ``eps = 5e-7 widen^i`` for ``i = 0, 1, ...`` until one certifies or ``max_attempts``
+    builds were made (the same builds the option makes when at most one succeeds last)."""
+    import inspect
+
+    from lmicons.polytope_search import max_h_polytope
+
+    if "widen" not in budget or "widen" in inspect.signature(max_h_polytope).parameters:
+        res = max_h_polytope(gs, cycle, None, rtol=1e-6, **budget)
+        return res, list(res.attempts)
+    opts = {k: v for k, v in budget.items() if k not in ("widen", "max_attempts")}
+    eps, attempts, res = 5e-7, [], None
+    for _ in range(budget.get("max_attempts", 8)):
+        res = max_h_polytope(gs, cycle, None, rtol=2 * eps, max_attempts=1, **opts)
+        attempts += list(res.attempts)
+        if res.certificate is not None or not res.attempts:
+            break
+        eps = min(eps * budget["widen"], 0.1)
+    return res, attempts
+
+
 def child(name: str, mode: str, cycle: list, budget: dict) -> dict:
     """One measurement in this process (called in a subprocess)."""
     import lmicons
@@ -125,18 +150,16 @@ def child(name: str, mode: str, cycle: list, budget: dict) -> dict:
                "ladder": [f"{s.kind} {s.order}: {s.seconds:.0f} s, {s.note[:60]}"
                           for s in getattr(r, "ladder", ())]}
     else:
-        from lmicons.polytope_search import max_h_polytope
-
-        res = max_h_polytope(gs, [tuple(s) for s in cycle], None, rtol=1e-6, **budget)
-        best = res.attempts[-1] if res.attempts else None
-        for a in res.attempts:
+        res, attempts = _search(gs, [tuple(s) for s in cycle], budget)
+        best = attempts[-1] if attempts else None
+        for a in attempts:
             if a.certificate is not None:
                 best = a
         out = {"h_lo": None if res.h_lo is None else float(res.h_lo),
                "h_fals": None if res.h_fals is None else float(res.h_fals),
-               "bracket": res.bracket, "attempts": len(res.attempts),
+               "bracket": res.bracket, "attempts": len(attempts),
                "vertices": None if res.certificate is None else res.certificate.n_vertices,
-               "lps": sum(a.lps for a in res.attempts),
+               "lps": sum(a.lps for a in attempts),
                "generations": None if best is None else best.generations,
                "reason": res.reason[:300],
                "method": "" if res.certificate is None else res.certificate.method[:400]}
