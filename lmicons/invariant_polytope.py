@@ -3,16 +3,18 @@
 Given a candidate switching cycle ``Pi`` of DT steps (a spectrum-maximizing product, found
 by a cycle search) at ``h``, :func:`build_polytope` grows the absolutely convex hull of the
 orbit of ``Pi``'s leading eigenvector under the scaled maps ``B_s = A_s / rho(Pi)^(1/k)``
-(``A_s = I - h Lrat_s``, basis ``y_i = x_i - x_n``), one LP per candidate vertex, until no
-image leaves the polytope (Guglielmi and Protasov, "Exact computation of joint spectral
-characteristics of linear operators", Found. Comput. Math. 13(1), 37-97, 2013; Mejstrik,
-"Improved invariant polytope algorithm and applications", ACM TOMS 46(3), 2020). It then
-rounds the vertices to dyadic rationals and re-solves, for every vertex ``v_j`` and mode
-``s``, the membership ``A_s v_j = sum_k c_k v_k`` exactly over the rationals on the support
-of the LP's optimal solution (completed to a basis when the solution is degenerate), and
-takes ``lambda`` as a short rational just above the largest exact sum ``sum_k |c_k|``. The
-result is a :class:`lmicons.polytope.PolytopeCertificate`, valid only if its exact check
-passes.
+(``A_s = I - h Lrat_s``, basis ``y_i = x_i - x_n``), one membership LP per image of a new
+vertex, until no image leaves the polytope (Guglielmi and Protasov, "Exact computation of
+joint spectral characteristics of linear operators", Found. Comput. Math. 13(1), 37-97,
+2013; Mejstrik, "Improved invariant polytope algorithm and applications", ACM TOMS 46(3),
+2020), and drops the vertices that ended up inside the others
+(:class:`lmicons.polytope_growth.Growth`; the LPs share one warm engine,
+:class:`lmicons.polytope_lp.AbscoNorm`). It then rounds the vertices to dyadic rationals and
+re-solves, for every vertex ``v_j`` and mode ``s``, the membership ``A_s v_j = sum_k c_k v_k``
+exactly over the rationals on the support of the representation the growth found for that
+image (completed to a basis when it has fewer than ``N`` vertices), and takes ``lambda`` as a
+short rational just above the largest exact sum ``sum_k |c_k|``. The result is a
+:class:`lmicons.polytope.PolytopeCertificate`, valid only if its exact check passes.
 
 :func:`lmicons.polytope_search.max_h_polytope` builds the polytope below a cycle's crossing
 and brackets the limit with the cycle itself.
@@ -34,7 +36,6 @@ from typing import Any
 
 import flint
 import numpy as np
-import scipy.optimize
 
 from .cycles import cycle_str, parse_cycle
 from .errors import ArgumentError
@@ -43,6 +44,8 @@ from .exact import to_level as _to_level
 from .graphs import GraphSet
 from .jsonio import now
 from .polytope import PolytopeCertificate
+from .polytope_growth import Growth, complement, orbit, work_summary
+from .polytope_lp import Membership
 from .subspace import rational_reduced
 
 __all__ = ["PolytopeAttempt", "build_polytope", "cycle_crossing", "leading_eigenvalue",
@@ -52,6 +55,8 @@ __all__ = ["PolytopeAttempt", "build_polytope", "cycle_crossing", "leading_eigen
 # when every other eigenvalue has modulus <= (1 - _GAP) times it
 _REAL = 1e-10
 _GAP = 1e-6
+# options of lmicons.polytope_search.max_h_polytope that a single build ignores
+_SEARCH_OPTIONS = ("max_attempts", "widen")
 
 
 def _float_lrat(gs: GraphSet) -> list[np.ndarray]:
@@ -192,17 +197,6 @@ def cycle_crossing(gs: GraphSet, cycle: Any, *, hi: float | None = None, grid: i
     return None
 
 
-def _lp_norm(V: np.ndarray, w: np.ndarray) -> tuple[float, np.ndarray | None]:
-    """``min sum |c|`` subject to ``V c = w`` (HiGHS); ``(inf, None)`` when infeasible."""
-    M = V.shape[1]
-    res = scipy.optimize.linprog(
-        np.ones(2 * M), A_eq=np.hstack([V, -V]), b_eq=w, bounds=(0, None), method="highs",
-        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10})
-    if res.status != 0 or res.x is None:
-        return math.inf, None
-    return float(res.fun), res.x[:M] - res.x[M:]
-
-
 @dataclass(frozen=True)
 class PolytopeAttempt:
     """One build of an invariant polytope at one ``h`` (float growth and exact rounding).
@@ -240,52 +234,6 @@ class PolytopeAttempt:
                 "rho": self.rho, "lambda": self.lam, "seconds": self.seconds}
 
 
-def _orbit(B: Sequence[np.ndarray], idx: Sequence[int], v0: np.ndarray) -> list[np.ndarray]:
-    """``v0`` and its images along the cycle (the leading eigenvectors of its shifts)."""
-    verts = [v0]
-    x = v0
-    for i in idx[:-1]:
-        x = B[i] @ x
-        if all(min(np.max(np.abs(x - u)), np.max(np.abs(x + u))) > 1e-9 * np.max(np.abs(x))
-               for u in verts):
-            verts.append(x)
-    return verts
-
-
-def _grow(B: Sequence[np.ndarray], verts: list[np.ndarray], new: list[np.ndarray], *,
-          max_vertices: int, max_generations: int, max_lps: int, tol: float, lps: int = 0
-          ) -> tuple[list[np.ndarray] | None, int, int, str]:
-    """Grow ``absco(verts)`` by the images of the newest vertices until none is outside;
-    (vertices or None, generations, LPs, why)."""
-    for gen in range(1, max_generations + 1):
-        nxt = []
-        for x in new:
-            for Bs in B:
-                if lps >= max_lps:
-                    return None, gen, lps, f"LP budget spent ({max_lps} LPs, {len(verts)} vertices)"
-                y = Bs @ x
-                val, _ = _lp_norm(np.array(verts).T, y)
-                lps += 1
-                if val > 1 + tol:
-                    verts.append(y)
-                    nxt.append(y)
-                    if len(verts) > max_vertices:
-                        return None, gen, lps, (f"vertex budget spent (more than {max_vertices} "
-                                                f"vertices after {gen} generation(s))")
-        if not nxt:
-            return verts, gen, lps, "invariant"
-        new = nxt
-    return None, max_generations, lps, (f"generation budget spent ({max_generations} "
-                                        f"generations, {len(verts)} vertices)")
-
-
-def _complement(verts: list[np.ndarray], N: int) -> np.ndarray:
-    """An orthonormal basis (columns) of the complement of the vertices' span."""
-    U, sv, _ = np.linalg.svd(np.array(verts).T, full_matrices=True)
-    rank = int(np.sum(sv > 1e-9 * sv[0])) if len(sv) else 0
-    return U[:, rank:N]
-
-
 def _dyadic(x: float, k: int) -> Fraction:
     return Fraction(round(math.ldexp(x, k))) / (1 << k) if k >= 0 else \
         Fraction(round(math.ldexp(x, k))) * (1 << -k)
@@ -302,47 +250,50 @@ def _round_vertices(V: np.ndarray, bits: int) -> list[list[Fraction]]:
 
 def _basis(Vf: np.ndarray, order: Sequence[int]) -> list[int]:
     """Up to N columns of ``Vf``: first those in ``order`` that add a direction, then the
-    remaining columns with the largest component outside the span (pivoted Gram-Schmidt)."""
+    columns with the largest component outside the span (pivoted Gram-Schmidt, all columns
+    measured at once: ``O(N M)`` per added column)."""
     N, M = Vf.shape
     chosen: list[int] = []
     Q = np.zeros((N, 0))
-
-    def residual(j: int) -> np.ndarray:
-        x = Vf[:, j]
-        return x - Q @ (Q.T @ x)
-
     for j in order:
-        r = residual(j)
-        if np.linalg.norm(r) > 1e-8 * np.linalg.norm(Vf[:, j]):
-            chosen.append(j)
+        x = Vf[:, j]
+        r = x - Q @ (Q.T @ x)
+        if np.linalg.norm(r) > 1e-8 * np.linalg.norm(x):
+            chosen.append(int(j))
             Q = np.hstack([Q, (r / np.linalg.norm(r))[:, None]])
         if len(chosen) == N:
             return chosen
-    rest = [j for j in range(M) if j not in chosen]
-    while len(chosen) < N and rest:
-        norms = [np.linalg.norm(residual(j)) / max(np.linalg.norm(Vf[:, j]), 1e-300)
-                 for j in rest]
-        j = rest.pop(int(np.argmax(norms)))
-        r = residual(j)
-        if np.linalg.norm(r) == 0:
+    size = np.maximum(np.linalg.norm(Vf, axis=0), 1e-300)
+    while len(chosen) < N:
+        R = Vf - Q @ (Q.T @ Vf)
+        rel = np.linalg.norm(R, axis=0) / size
+        rel[chosen] = -1.0
+        j = int(np.argmax(rel))
+        if rel[j] <= 0:
             break
         chosen.append(j)
-        Q = np.hstack([Q, (r / np.linalg.norm(r))[:, None]])
+        Q = np.hstack([Q, (R[:, j] / np.linalg.norm(R[:, j]))[:, None]])
     return chosen
 
 
+_ZERO = Fraction(0)
+
+
 def _exact_coefficients(Vq: flint.fmpq_mat, Vf: np.ndarray, w: flint.fmpq_mat,
-                        cf: np.ndarray | None, fallback: list[int]
-                        ) -> tuple[list[Fraction], bool, bool]:
-    """Exact ``c`` with ``V c = w``: solved on the LP solution's support, completed to a
-    basis; the fixed basis ``fallback`` when that system is singular.
-    (c, used the fallback, the support was completed)."""
+                        rep: Membership | None, fallback: list[int]
+                        ) -> tuple[tuple[Fraction, ...], Fraction, bool, bool]:
+    """Exact ``c`` with ``V c = w``: solved on the support of the float representation
+    ``rep`` (largest coefficients first), completed to a basis; the fixed basis ``fallback``
+    when that system is singular. (c, sum |c|, used the fallback, the support was
+    completed)."""
     N, M = Vf.shape
     tries = []
     support = 0
-    if cf is not None:
-        scale = max(float(np.max(np.abs(cf))), 1e-300)
-        order = [int(j) for j in np.argsort(-np.abs(cf)) if abs(cf[j]) > 1e-13 * scale]
+    if rep is not None and rep.cols.size:
+        scale = max(float(np.max(np.abs(rep.coef))), 1e-300)
+        keep = np.abs(rep.coef) > 1e-13 * scale
+        cols, coef = rep.cols[keep], rep.coef[keep]
+        order = [int(j) for j in cols[np.argsort(-np.abs(coef), kind="stable")]]
         support = len(order)
         tries.append((_basis(Vf, order), False))
     tries.append((fallback, True))
@@ -354,10 +305,12 @@ def _exact_coefficients(Vq: flint.fmpq_mat, Vf: np.ndarray, w: flint.fmpq_mat,
             x = S.solve(w)
         except ZeroDivisionError:
             continue
-        c = [Fraction(0)] * M
+        c = [_ZERO] * M
+        total = _ZERO
         for t, j in enumerate(cols):
             c[j] = Fraction(int(x[t, 0].p), int(x[t, 0].q))
-        return c, fb, not fb and support < N
+            total += abs(c[j])
+        return tuple(c), total, fb, not fb and support < N
     raise ZeroDivisionError("no nonsingular basis of vertices")   # vertices span: unreachable
 
 
@@ -371,6 +324,8 @@ def build_polytope(
     max_lps: int = 20000,
     tol: float = 1e-10,
     bits: int = 40,
+    prune: bool = True,
+    margin: float = 0.9,
 ) -> PolytopeAttempt:
     """Grow an invariant polytope from a candidate cycle at ``h`` and round it exactly.
 
@@ -382,12 +337,29 @@ def build_polytope(
     cycle : iterable of ``("DT", graph)`` steps
         The candidate spectrum-maximizing cycle (first step first).
     max_vertices, max_generations, max_lps : int
-        Work budget of the float growth (no wall clock).
+        Work budget of the float growth (no wall clock): vertices held, generations grown,
+        membership tests (each one LP, whether a facet bound, a warm simplex or HiGHS from
+        scratch answers it; the exact step solves none).
     tol : float
         An image of scaled norm ``<= 1 + tol`` is taken as inside (the exact step accounts
-        for it: its unscaled coefficient sum is ``<= rho (1 + tol)``).
+        for it: its unscaled coefficient sum is ``<= lambda_f (1 + tol)``).
     bits : int
         Vertices are rounded to dyadic rationals with ``bits`` significant bits.
+    prune : bool
+        Once the polytope is invariant, drop the vertices found strictly inside the polytope
+        of the others (one membership test each; the polytope is the same set, the
+        certificate smaller and its check, quadratic in the vertices, faster).
+    margin : float
+        The maps are scaled by ``lambda_f = r + margin (1 - r)``, between the cycle's growth
+        per step ``r = rho(Pi(h))^(1/k)`` and 1. ``margin = 0`` is Guglielmi and Protasov's
+        scaling (the orbit on the boundary: an extremal norm, found only when the cycle is a
+        dominant spectrum-maximizing product); a positive margin lets every scaled product
+        contract by ``r / lambda_f``, so the growth also ends where other products come
+        close to the cycle - further below the crossing, the more so. Any ``lambda_f < 1``
+        proves the claim; the rest ``(1 - margin)(1 - r)`` is the room for the rounding
+        (default 0.9: on a 10-agent set of relabelled digraph copies the polytope at
+        ``h = h_cross (1 - 2e-3)`` closed with 1698 vertices, with 1894 at margin 0.5 and
+        not within 6000 at margin 0; nearer the crossing the margin changes little).
 
     Returns
     -------
@@ -406,9 +378,14 @@ def build_polytope(
 
     Notes
     -----
-    Cost: one LP with ``2 M`` columns and ``N`` rows per image tested (``m`` per new vertex),
-    then ``M m`` LPs and ``M m`` exact ``N x N`` solves for the rounding. Termination needs a
-    dominant spectrum-maximizing cycle (Guglielmi-Protasov); otherwise a budget ends it.
+    Cost: one membership test per image of a new vertex (``m`` per vertex) and one per vertex
+    for the pruning, each an LP with ``2 M`` columns and ``N`` rows warm started from a stored
+    facet: ``O(N M)`` per simplex pivot, a few pivots (none when a facet bound decides it);
+    then ``M m`` exact ``N x N`` solves, and the certificate's check, which is
+    ``O(m M^2)`` rational operations on its dense ``M x M`` coefficient rows and dominates
+    from a few hundred vertices on (on a 10-agent set with 1574 vertices: growth and
+    rounding 10 s, the check 27 s of CPU). Termination needs a dominant spectrum-maximizing
+    cycle (Guglielmi-Protasov); otherwise a budget ends it.
     """
     t0 = time.perf_counter()
     hq = _to_level(h, "h")
@@ -427,32 +404,38 @@ def build_polytope(
                     "so no certificate exists", rho=r)
     lrats = _float_lrat(gs)
     N = gs.n - 1
+    if not 0 <= margin < 1:
+        raise ArgumentError(f"margin must be in [0, 1), got {margin}")
     A = [np.eye(N) - float(hq) * L for L in lrats]
-    B = [a / r for a in A]
-    budget = {"max_vertices": max_vertices, "max_generations": max_generations,
-              "max_lps": max_lps, "tol": tol}
-    orbit = _orbit(B, idx, v0)
-    verts, gens, lps, status = _grow(B, list(orbit), list(orbit), **budget)
+    scale = r + margin * (1 - r)
+    B = [a / scale for a in A]
+    growth = Growth(B, max_vertices=max_vertices, max_generations=max_generations,
+                     max_lps=max_lps, tol=tol)
+    status = growth.grow(growth.add(orbit(B, idx, v0)))
     extra = 0
-    if verts is not None and _complement(verts, N).shape[1]:
+    if status is None and complement(growth.poly.V, N).shape[1]:
         # the orbit spans a common invariant subspace (e.g. one eigenvector of a single
         # map): add small vectors across its complement, whose orbits decay into the
         # polytope when the cycle is dominant (the extra vertices of Mejstrik's algorithm)
-        scale = 1e-2 * min(np.linalg.norm(v) for v in verts)
-        more = [scale * u for u in _complement(verts, N).T]
+        scale = 1e-2 * float(np.min(np.linalg.norm(growth.poly.V, axis=0)))
+        more = [scale * u for u in complement(growth.poly.V, N).T]
         extra = len(more)
-        verts, g2, lps, status = _grow(B, verts + more, more, lps=lps, **budget)
-        gens += g2
-    if verts is None:
-        return fail(f"no invariant polytope within the budget: {status}", generations=gens,
-                    lps=lps, rho=r)
-    Vf = np.array(verts).T
+        status = growth.grow(growth.add(more))
+    if status is not None:
+        return fail(f"no invariant polytope within the budget: {status}",
+                    generations=growth.generations, lps=growth.lps, rho=r)
+    grown = growth.poly.M
+    if prune:
+        growth.prune()
+    gens, lps = growth.generations, growth.lps
+    Vf = growth.poly.V.copy()
     M = Vf.shape[1]
     if np.linalg.matrix_rank(Vf) < N:
         return fail(f"the invariant polytope spans only {np.linalg.matrix_rank(Vf)} of {N} "
                     "dimensions (a common invariant subspace): its gauge is not a norm",
                     vertices=M, generations=gens, lps=lps, rho=r)
-    # exact step: dyadic vertices, exact maps, memberships re-solved on the LP supports
+    # exact step: dyadic vertices, exact maps, every membership re-solved exactly on the
+    # support the float growth found for it (no LP is solved again)
     Vrat = _round_vertices(Vf, bits)
     Vr = np.array([[float(x) for x in v] for v in Vrat]).T
     Vq = fmpq_matrix([[Vrat[j][i] for j in range(M)] for i in range(N)])
@@ -461,23 +444,20 @@ def build_polytope(
                     lps=lps, rho=r)
     fallback = _basis(Vr, range(M))
     hf = flint.fmpq(hq.numerator, hq.denominator)
-    Ar = [np.eye(N) - float(hq) * L for L in lrats]
     coeffs = []
     worst = Fraction(0)
     n_fallback = n_completed = 0
-    for name, Lq, Af in zip(gs.graph_names, rational_reduced(gs), Ar, strict=True):
+    for name, Lq, reps in zip(gs.graph_names, rational_reduced(gs), growth.reps, strict=True):
         Aq = identity(N) - Lq * hf
         W = Aq * Vq
         rows = []
         for j in range(M):
-            _, cf = _lp_norm(Vr, Af @ Vr[:, j])
-            lps += 1
-            c, fb, completed = _exact_coefficients(
-                Vq, Vr, flint.fmpq_mat(N, 1, [W[i, j] for i in range(N)]), cf, fallback)
+            c, total, fb, completed = _exact_coefficients(
+                Vq, Vr, flint.fmpq_mat(N, 1, [W[i, j] for i in range(N)]), reps[j], fallback)
             n_fallback += fb
             n_completed += completed
-            worst = max(worst, sum((abs(x) for x in c), Fraction(0)))
-            rows.append(tuple(c))
+            worst = max(worst, total)
+            rows.append(c)
         coeffs.append((name, tuple(rows)))
     lam = round_up(float_above(worst), 12)
     stats = {"vertices": M, "generations": gens, "lps": lps, "rho": r}
@@ -486,9 +466,13 @@ def build_polytope(
                     "1 after rounding (build further below the crossing)", **stats)
     how = (f"invariant polytope (Guglielmi-Protasov) from the cycle's leading eigenvector, "
            f"{M} vertices" + (f" ({extra} added across a common invariant subspace)" if extra
-                               else "") + f", {gens} generations, {lps} LPs (HiGHS); "
+                               else "")
+           + (f" ({growth.dropped} of the {grown} grown dropped as interior)"
+              if growth.dropped else "")
+           + f", {gens} generations, {lps} membership tests "
+           f"({work_summary(growth.poly.counts)}); "
            f"dyadic vertices ({bits} bits), "
-           f"memberships re-solved exactly on the LP supports"
+           f"memberships re-solved exactly on the supports the float growth found"
            + (f" ({n_completed} degenerate supports completed to a basis of vertices)"
               if n_completed else "")
            + (f" ({n_fallback} on a fixed basis of vertices)" if n_fallback else ""))
@@ -512,8 +496,10 @@ def polytope_certificate(gs: GraphSet, h: object, cycle: Any, **options: Any
     cycle : iterable of ``("DT", graph)`` steps
         The candidate spectrum-maximizing cycle.
     **options
-        ``max_vertices``, ``max_generations``, ``max_lps``, ``tol``, ``bits``
-        (:func:`build_polytope`).
+        ``max_vertices``, ``max_generations``, ``max_lps``, ``tol``, ``bits``, ``prune``,
+        ``margin`` (:func:`build_polytope`). The search's own options ``max_attempts`` and
+        ``widen`` (:func:`lmicons.polytope_search.max_h_polytope`) are accepted and unused
+        (one build at ``h``), so that one budget serves both.
 
     Returns
     -------
@@ -523,9 +509,10 @@ def polytope_certificate(gs: GraphSet, h: object, cycle: Any, **options: Any
     Examples
     --------
     >>> ring = GraphSet.example("directed-ring-6")
-    >>> cert, why = polytope_certificate(ring, "0.5", [("DT", "ring")])
+    >>> cert, why = polytope_certificate(ring, "0.5", [("DT", "ring")], max_attempts=2)
     >>> cert is None, why[:31]
     (True, 'the leading eigenvalue is compl')
     """
+    options = {k: v for k, v in options.items() if k not in _SEARCH_OPTIONS}
     a = build_polytope(gs, h, cycle, **options)
     return a.certificate, a.reason
