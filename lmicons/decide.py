@@ -295,9 +295,11 @@ def certify(
     >>> r.verdict.name, r.counterexample.cycle
     ('DISPROVED', (('DT', 'G1'), ('DT', 'G2')))
     >>> pair = GraphSet.example("directed-switching-pair")   # no CQLF above h = 0.7507
-    >>> r = certify(pair, "0.79")
-    >>> r.verdict.name, r.certificate.degree
-    ('CERTIFIED', 4)
+    >>> r = certify(pair, "0.79")       # the ladder: an invariant polytope first
+    >>> r.verdict.name, type(r.certificate).__name__
+    ('CERTIFIED', 'PolytopeCertificate')
+    >>> certify(pair, "0.79", method="sos").certificate.degree     # or a quartic V
+    4
     """
     if dwell is not None:
         from .dwelldecide import certify_dwell  # noqa: PLC0415 - no cycle

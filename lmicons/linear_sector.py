@@ -68,8 +68,10 @@ class LinearSectorCertificate(JSONFile, RatedProof):
     >>> import lmicons
     >>> pair = lmicons.GraphSet.example("directed-switching-pair")
     >>> r = lmicons.certify(pair, "0.395", sector=(2, 2))      # the linear system at h = 0.79
-    >>> type(r.certificate).__name__, r.certificate.linear.degree, r.certificate.check().valid
-    ('LinearSectorCertificate', 4, True)
+    >>> type(r.certificate).__name__, type(r.certificate.linear).__name__
+    ('LinearSectorCertificate', 'PolytopeCertificate')
+    >>> r.certificate.check().valid
+    True
     """
 
     sector: Sector

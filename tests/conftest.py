@@ -313,9 +313,77 @@ def independent_check_polynomial(cert) -> bool:
     return True
 
 
+def fraction_polytope_oracle(d) -> bool:
+    """Re-prove a polytope certificate *file dictionary* with Python Fractions only (no lmicons
+    code, no numpy): parse every number as an exact string, build each Laplacian from the
+    adjacency, the reduced map ``(I - h Lrat)`` with ``(Lrat)_ij = L_ij - L_nj``, and check
+    ``h > 0``, ``0 <= lambda < 1``, rank ``N`` of the vertices (Gaussian elimination), exactly
+    one coefficient row of length ``M`` per vertex for exactly the set's graphs, every
+    identity ``A_s v_j = sum_k c_jk v_k`` and every ``sum_k |c_jk| <= lambda``."""
+    def q(x):
+        if not isinstance(x, str):
+            raise TypeError(x)
+        return Fraction(x)
+
+    try:
+        h, lam = q(d["h"]), q(d["lambda"])
+        gsd = d["graph_set"]
+        nodes = gsd["nodes"]
+        n = len(nodes)
+        N = n - 1
+        if n < 2 or not h > 0 or not 0 <= lam < 1:
+            return False
+        V = [[q(x) for x in v] for v in d["vertices"]]
+        M = len(V)
+        if M == 0 or any(len(v) != N for v in V):
+            return False
+        # rank of the N x M matrix of the vertices
+        R = [[V[j][i] for j in range(M)] for i in range(N)]
+        rank, col = 0, 0
+        while rank < N and col < M:
+            piv = next((r for r in range(rank, N) if R[r][col] != 0), None)
+            if piv is None:
+                col += 1
+                continue
+            R[rank], R[piv] = R[piv], R[rank]
+            for r in range(N):
+                if r != rank and R[r][col] != 0:
+                    f = R[r][col] / R[rank][col]
+                    R[r] = [a - f * b for a, b in zip(R[r], R[rank], strict=True)]
+            rank, col = rank + 1, col + 1
+        if rank != N:
+            return False
+        graphs = gsd["graphs"]
+        coeffs = d["coefficients"]
+        if set(coeffs) != set(graphs):
+            return False
+        for g, spec in graphs.items():
+            A = [[q(x) for x in row] for row in spec["adjacency"]]
+            if len(A) != n or any(len(row) != n for row in A):
+                return False
+            if any(A[i][j] < 0 for i in range(n) for j in range(n) if i != j):
+                return False
+            L = [[(sum(A[i][k] for k in range(n) if k != i) if i == j else -A[i][j])
+                  for j in range(n)] for i in range(n)]
+            Lr = [[L[i][j] - L[n - 1][j] for j in range(N)] for i in range(N)]
+            rows = [[q(x) for x in row] for row in coeffs[g]]
+            if len(rows) != M or any(len(row) != M for row in rows):
+                return False
+            for v, c in zip(V, rows, strict=True):
+                img = [v[i] - h * sum(Lr[i][k] * v[k] for k in range(N)) for i in range(N)]
+                comb = [sum(c[k] * V[k][i] for k in range(M)) for i in range(N)]
+                if img != comb or sum(abs(x) for x in c) > lam:
+                    return False
+        return True
+    except (KeyError, TypeError, ValueError, ZeroDivisionError, AttributeError):
+        return False
+
+
 def independent_check_certificate(cert) -> bool:
-    """:func:`independent_check` (quadratic) or :func:`independent_check_polynomial`
-    applied to an lmicons certificate's data."""
+    """:func:`independent_check` (quadratic), :func:`independent_check_polynomial` or
+    :func:`fraction_polytope_oracle` applied to an lmicons certificate's data."""
+    if hasattr(cert, "vertices"):
+        return fraction_polytope_oracle(cert.to_dict())
     if hasattr(cert, "conditions"):
         return independent_check_polynomial(cert)
     return independent_check(cert.graph_set.adjacency, cert.h, cert.rho_c, cert.kappa, cert.P)

@@ -189,7 +189,8 @@ def test_directed_switching_pair_needs_the_sdp(example):
 def test_directed_switching_pair_beyond_the_cqlf(example):
     """At h = 0.76 < h_nec no CQLF exists (CQLF limit about 0.7507) and no switching cycle
     diverges: with a quadratic V only the answer is INCONCLUSIVE (not DISPROVED); by default
-    a quartic V certifies it, and every DT switching product of up to 6 steps then has
+    the ladder certifies it (its first rung above the CQLF, an invariant polytope; with
+    method="sos" a quartic V), and every DT switching product of up to 6 steps then has
     spectral radius < 1 (numpy brute force)."""
     gs = example("directed-switching-pair")
     assert h_nec_oracle(gs.laplacians) > 0.76
@@ -197,6 +198,9 @@ def test_directed_switching_pair_beyond_the_cqlf(example):
     assert r.verdict is INCONCLUSIVE
     assert r.certificate is None and r.disproof is None and r.counterexample is None
     r = certify(gs, "0.76")
+    assert_certified(r, Fraction(76, 100))
+    assert type(r.certificate).__name__ == "PolytopeCertificate"     # the ladder's first rung
+    r = certify(gs, "0.76", method="sos")
     assert_certified(r, Fraction(76, 100))
     assert r.certificate.degree == 4
     assert switching_products_spectral_radius(gs.laplacians, 0.76, 6) < 1

@@ -371,7 +371,7 @@ def test_interval_claim_on_the_ladders_certificate(pair_ladder):
     h_prime = h * Fraction(19, 20)
     assert h_prime > pair_ladder.ladder[0].h_hi_proved     # no CQLF there (proved)
     assert pair_ladder.ladder[0].degree == 2
-    r = lmicons.certify(gs, h_prime)
+    r = lmicons.certify(gs, h_prime, method="sos")
     assert r.verdict is Verdict.CERTIFIED and r.certificate.degree >= 4, r.reason
 
 
