@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import subprocess
@@ -67,6 +68,8 @@ def first_difference(a, b, path="") -> str | None:
             d = first_difference(x, y, f"{path}[{i}]")
             if d:
                 return d
+        return None
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
         return None
     return None if a == b else (path or "(root)")
 

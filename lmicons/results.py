@@ -157,8 +157,11 @@ class SearchStep:
     note: str = ""
 
     def to_dict(self) -> dict[str, Any]:
-        return {k: getattr(self, k) for k in ("index", "kind", "level", "status", "margin",
-                                              "own_level", "lo", "hi", "seconds", "note")}
+        d = {k: getattr(self, k) for k in ("index", "kind", "level", "status", "margin",
+                                           "own_level", "lo", "hi", "seconds", "note")}
+        for k in ("level", "margin", "own_level", "lo", "hi"):
+            d[k] = json_float(d[k])     # no NaN in a result's dictionary (it equals itself)
+        return d
 
     def __str__(self) -> str:
         m = "" if self.margin is None else f" t={self.margin:+.3e}"

@@ -461,6 +461,18 @@ def test_same_answer_idle_and_under_load(example):
     assert any(r["budget_hit"] for r in idle[3]["runs"])       # the budget did end a search
 
 
+def test_a_search_step_dictionary_has_no_nan():
+    """A step that certifies nothing has ``lo = nan``; its dictionary says None (strict JSON,
+    and two equal results compare equal: NaN != NaN made the n = 20-100 reproducibility
+    benchmark report a difference where there was none)."""
+    step = lmicons.SearchStep(1, "candidate", 0.5, "no-sdp", None, math.nan, math.nan, 0.9,
+                              0.0, "")
+    d = step.to_dict()
+    assert d["lo"] is None and d["own_level"] is None and d["hi"] == 0.9
+    assert d == step.to_dict()
+    json.dumps(d, allow_nan=False)
+
+
 def test_level_cap_makes_a_beam_search_and_says_so():
     """Truncated lengths: not exhaustive, no Gripenberg bound, and ``covered`` stops at the
     last length whose every product was examined (brute force: 3 letters, 2 per length)."""
