@@ -203,20 +203,23 @@ def rung_budget(rung: Rung, gs: GraphSet, max_solves: int = RUNG_SOLVES) -> int:
 def _pc_gate(gs: GraphSet, k: int, solver: str) -> str | None:
     """Why the path-complete rung of order ``k`` does not fit (None if it does). The solver is
     :func:`lmicons.pclmi.make_pc_problem`'s choice: Clarabel below 36 agents while
-    ``edges (n - 1)^2 <= 2e4``, first order from 36 agents."""
+    ``edges (n - 1)^2`` stays within :data:`lmicons.pclmi.CLARABEL_MAX_EDGE_WORK`, first
+    order from 36 agents."""
     from .firstorder import FO_CROSSOVER  # noqa: PLC0415
+    from .pclmi import CLARABEL_MAX_EDGE_WORK  # noqa: PLC0415
 
     N, m = gs.n - 1, gs.m
     edges = m ** (k + 1)
     clarabel = solver == "clarabel" or (solver == "auto" and gs.n < FO_CROSSOVER
-                                        and edges * N * N <= 20_000)
+                                        and edges * N * N <= CLARABEL_MAX_EDGE_WORK)
     if clarabel:
         unknowns = m ** k * N * (N + 1) // 2
         if unknowns > PC_MAX_UNKNOWNS:
             return f"m^k N (N + 1) / 2 = {unknowns} unknowns > {PC_MAX_UNKNOWNS} (Clarabel)"
         return None
     if solver == "auto" and gs.n < FO_CROSSOVER:
-        return (f"edges (n - 1)^2 = {edges * N * N} > 2e4: too large for Clarabel, and below "
+        return (f"edges (n - 1)^2 = {edges * N * N} > {CLARABEL_MAX_EDGE_WORK}: too large for "
+                f"Clarabel, and below "
                 f"{FO_CROSSOVER} agents the first-order solver does not pay")
     work = edges * N ** 3
     if work > PC_MAX_EDGE_WORK:

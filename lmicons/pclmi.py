@@ -38,6 +38,12 @@ import scipy.linalg as sla
 from .firstorder import FO_CROSSOVER
 from .lmi import SolveOutcome, _sym, solve_sdp
 
+#: below :data:`lmicons.firstorder.FO_CROSSOVER` agents, ``solver="auto"`` takes Clarabel while
+#: ``edges (n - 1)^2`` stays within this (measured: order 3 on 20 agents with 3 graphs,
+#: 81 edges of 19 x 19, solves in 5-20 s each and takes the ring-with-chords bracket from
+#: 5.4% to 3.7%; above it a solve costs minutes)
+CLARABEL_MAX_EDGE_WORK = 30_000
+
 __all__ = ["PathCompleteProblem", "edge_terms", "make_pc_problem", "normalizers",
            "own_h_pieces", "own_kappa_pieces", "pieces_condition"]
 
@@ -471,7 +477,7 @@ def make_pc_problem(lbars: Sequence[np.ndarray], nodes: int, edges: Sequence[Num
     if solver not in ("auto", "clarabel", "first-order"):
         raise ValueError(f"solver must be 'auto', 'clarabel' or 'first-order', got {solver!r}")
     N = np.asarray(lbars[0]).shape[0]
-    big = N + 1 >= FO_CROSSOVER or len(edges) * N * N > 20_000
+    big = N + 1 >= FO_CROSSOVER or len(edges) * N * N > CLARABEL_MAX_EDGE_WORK
     if solver == "first-order" or (solver == "auto" and big):
         from .pcfirstorder import FirstOrderPathComplete  # noqa: PLC0415 - no cycle
 
