@@ -12,8 +12,9 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
+from typing import Any
 
 import control
 import numpy as np
@@ -45,6 +46,12 @@ class Candidate:
         An ``h`` at which the exact ``P`` was constructed to hold (the commuting
         construction): the search proves it there first, whatever floating point says of an
         ill-conditioned ``P``.
+    level : float or None
+        The level of the solve that proposed it (None for a candidate that needs no solve):
+        the solver found a certificate there, so its rounding is tried there too.
+    data : object or None
+        What else a family's candidate carries besides ``P`` (the multipliers of an
+        S-procedure solve, the Gram matrices of an SOS solve).
 
     Examples
     --------
@@ -59,6 +66,8 @@ class Candidate:
     P: np.ndarray
     exact: tuple[tuple[Fraction, ...], ...] | None = None
     claim_h: Fraction | None = None
+    level: float | None = field(default=None, compare=False)
+    data: Any = field(default=None, repr=False, compare=False)
 
     def rational(self) -> list[list[Fraction]]:
         """``P`` in the rational basis ``y_i = x_i - x_n``, exactly symmetric.

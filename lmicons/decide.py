@@ -19,7 +19,6 @@ is
 
 from __future__ import annotations
 
-import math
 import time
 from fractions import Fraction
 from typing import Any
@@ -28,9 +27,10 @@ import numpy as np
 
 from .bestcycle import best_cycle
 from .bounds import analytic_bounds
-from .candidates import Candidate, cheap_candidates, commuting_levels, own_h, own_rates
+from .candidates import Candidate, cheap_candidates, commuting_levels
+from .cqlf import ClaimFamily, HFamily
 from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
-from .engine import Engine, Family, HFamily
+from .engine import Engine, Family
 from .errors import ArgumentError
 from .exact import fraction_str, to_level
 from .falsify import find_counterexample
@@ -59,39 +59,6 @@ _CLAIM_SOLVES = 40     # max_certified_h's default budget: the same search, stop
 _AIM = 2e-6
 # the consensus search runs with max_certified_h's default tolerance (the same trajectory)
 _SEARCH_RTOL = 1e-6
-
-
-class _ClaimFamily(Family):
-    """The claim ``(h, rho_c, kappa)`` as a level: ``theta = 1`` is the claim, ``theta`` scales
-    it (``rho = theta rho_c``, ``kappa^theta``) at fixed ``h``. A ``P``'s own level is the
-    largest ``theta`` it certifies."""
-
-    name = "claim"
-    limit_basis = "claim"
-
-    def __init__(self, *args, h: float, rho: float, kappa: float, **kw) -> None:
-        super().__init__(*args, **kw)
-        self.h, self.rho, self.kappa = h, rho, kappa
-
-    def value(self, P: np.ndarray) -> float:
-        if not own_h(P, self.lbars) > self.h:
-            return -math.inf
-        rho_P, kap_P = own_rates(P, self.lbars, self.h)
-        out = math.inf
-        if self.rho > 0:
-            out = min(out, rho_P / self.rho)
-        if self.kappa < 1:
-            out = min(out, math.log(kap_P) / math.log(self.kappa) if 0 < kap_P < 1
-                      else (math.inf if kap_P <= 0 else -math.inf))
-        return out
-
-    def levels(self, theta: float) -> dict[str, float]:
-        return {"h": self.h, "rho": theta * self.rho, "kappa": self.kappa ** theta}
-
-    def dlevels(self, theta: float) -> dict[str, float]:
-        return {"rho": self.rho,
-                "c": self.kappa ** theta * math.log(self.kappa) / self.h if self.kappa < 1
-                else 0.0}
 
 
 def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: bool,
@@ -149,7 +116,7 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
         for cand in cheap_candidates(gs, h=commuting_levels(limit, _SEARCH_RTOL)):
             eng.add(cand)
     else:
-        fam = _ClaimFamily(gs, lbars, lambda: problem, limit=1 + _AIM, base=0.0, h=hf, rho=rf,
+        fam = ClaimFamily(gs, lbars, lambda: problem, limit=1 + _AIM, base=0.0, h=hf, rho=rf,
                            kappa=kf)
         target = 1.0
         eng = Engine(fam, _AIM / 2, _CLAIM_SOLVES, [], None, deadline=deadline)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from fractions import Fraction
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -23,9 +23,6 @@ from .graphs import GraphSet
 from .lmi import lyapunov_terms
 from .subspace import helmert_basis
 from .verify import CheckResult, verify_no_cqlf
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .engine import Engine
 
 __all__ = ["dual_h_bound", "prove_no_cqlf", "prove_upper", "prove_upper_first_order"]
 
@@ -123,9 +120,11 @@ def dual_h_bound(duals: Sequence[np.ndarray], lbars: Sequence[np.ndarray]) -> fl
     return v if math.isfinite(v) else None
 
 
-def prove_upper(gs: GraphSet, eng: Engine, rtol: float, h_lo: float
+def prove_upper(gs: GraphSet, eng: Any, rtol: float, h_lo: float
                  ) -> tuple[float | None, CheckResult | None]:
-    """Smallest ``H`` with an exact proof that no CQLF exists for ``h >= H``."""
+    """Smallest ``H`` with an exact proof that no CQLF exists for ``h >= H``, from the
+    duals of a search engine's infeasible solves (an :class:`lmicons.engine.Engine` of the
+    ``h`` family, which may make a few more solves for them)."""
     if getattr(eng.fam._problem, "dual_search", None) is not None:
         return prove_upper_first_order(gs, eng, rtol, h_lo)
     best: float | None = None
@@ -157,7 +156,7 @@ def prove_upper(gs: GraphSet, eng: Engine, rtol: float, h_lo: float
     return best, last
 
 
-def prove_upper_first_order(gs: GraphSet, eng: Engine, rtol: float, h_lo: float
+def prove_upper_first_order(gs: GraphSet, eng: Any, rtol: float, h_lo: float
                              ) -> tuple[float | None, CheckResult | None]:
     """The dual side at scale: the first-order solver's own dual search (weights
     ``Z_s >= 0`` minimising ``h_D(Z)``, see :meth:`lmicons.firstorder.FirstOrderCQLF.dual_search`)

@@ -89,11 +89,11 @@ class DwellHFamily(Family):
     def claims_h(self) -> bool:
         return True
 
-    def own_level(self, P: np.ndarray, near: float | None = None) -> float:
-        return own_h_dwell(P, self.ng, near=near, hi=self.scan_hi)
+    def own_level(self, cand: Candidate, near: float | None = None) -> float:
+        return self.value(cand.P, near)
 
-    def value(self, P: np.ndarray) -> float:
-        return self.own_level(P, None)
+    def value(self, P: np.ndarray, near: float | None = None) -> float:
+        return own_h_dwell(P, self.ng, near=near, hi=self.scan_hi)
 
     def condition(self, P: np.ndarray) -> float:
         return pieces_condition(P)

@@ -1,45 +1,51 @@
-"""The search engine over a level, and the families of conditions it searches.
+"""The level search: one engine (:class:`Engine`) over every family of certificates.
 
-One engine (:class:`Engine`) serves every search (docs/DESIGN.md section 4): a *family*
-(:class:`Family`) maps a level ``theta`` (``h``, ``rho_c``, the DT exponent, ``alpha``, or a
-claim) to the levels of the CQLF conditions, computes the level a ``P`` certifies by its own
-generalized eigenvalues, and says how a rational claim is backed off for the exact check. The
-engine pools candidates, probes the limit, runs scaled Dinkelbach chains with jumps to each
-``P``'s own level, records the bracket (solver claims and dual bounds), and rounds the best
-candidates to exact certificates.
+A *family* (:class:`Family`) maps a level ``theta`` (``h``, ``rho_c``, the DT exponent,
+``alpha``, or a claim) to conditions whose solutions are certificates: it declares its solver
+model once, says how to solve it at a level, the level a candidate certifies by itself, how to
+round a candidate to an exact certificate and which verifier proves it, and optionally a dual
+bound. The families are the CQLF's (:mod:`lmicons.cqlf`), the polynomial (SOS) ones of each
+degree (:mod:`lmicons.polysearch`), the S-procedure's of a sector (:mod:`lmicons.sector_search`),
+the path-complete ones (:mod:`lmicons.pcsearch`) and the dwell ones (:mod:`lmicons.dwellsearch`).
 
-What is specific to one kind of candidate goes through the family, whose defaults are the
-CQLF's: :meth:`Family.own_level` (the level a candidate certifies, given the level it was
-solved at), :meth:`Family.condition` (whether it can survive rounding),
-:meth:`Family.rational` (its exact rounding), :meth:`Family.verify` (the exact verifier) and
-:meth:`Family.make_certificate`. A family of tuples of pieces (path-complete Lyapunov
-functions, :mod:`lmicons.pcsearch`) overrides them; ``Candidate.P`` is then a stacked array.
+The engine owns the strategy, written once (docs/DESIGN.md sections 4, 10, 11, 14): it pools
+candidates, probes the limit, then steps, each solve jumping to the new candidate's *own*
+level (not to the trial level):
+
+* **Dinkelbach steps** when the family's problem takes a normalizer (a centre ``P_k`` and the
+  derivative of its conditions in the level): scaled Dinkelbach chains posed just above the
+  current level, with extrapolation when the steps shrink geometrically, retries with the plain
+  normalisation and a bracket solve where a chain stalls;
+* **bracket steps** otherwise (``Family.dinkelbach = False``): the midpoint of the bracket, then
+  the secant of the margins with the Illinois correction, clipped inside the bracket.
+
+Both share the stop rules (the bracket within ``rtol``, a claim reached, the solve budget, an
+explicit deadline), the labels of the upper end (a solver's "no certificate here" is a
+*solver claim*, a dual bound or an exact check a proof) and the exact rounding of the best
+candidates (:meth:`Engine.certificate`). Nothing is certified until the family's verifier
+proves the rounded certificate.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
-from .candidates import Candidate, own_h, own_rates
-from .dualproof import dual_h_bound
+from .candidates import Candidate
 from .errors import ArgumentError
-from .exact import float_below, round_down, round_up
+from .exact import float_below, round_up
 from .graphs import GraphSet
-from .jsonio import now
-from .lmi import CQLFProblem, SolveOutcome
-from .quadratic import Certificate
 from .results import SearchStep
-from .verify import CheckResult, verify_lmis
+from .verify import CheckResult
 from .work import Deadline
 
-__all__ = ["Family", "HFamily", "RateFamily", "RhoFamily", "KappaFamily", "AlphaFamily",
-           "Pooled", "Engine", "check_budget", "check_rtol", "dt_exponent", "kappa_up"]
+__all__ = ["Family", "Pooled", "Engine", "check_budget", "check_rtol", "dt_exponent",
+           "kappa_up"]
 
 Progress = Callable[[SearchStep], None]
 
@@ -53,11 +59,29 @@ _MAX_COND = 1e12
 # Dinkelbach chains start only from candidates conditioned better than this: a nearly
 # singular P makes the normalisers G_s(P_k) degenerate and the steps meaningless.
 _MAX_CHAIN_COND = 1e8
+# the best candidates rounded and sent to the exact check
+_ROUNDED = 6
 
 
 # ---------------------------------------------------------------------------- families
 class Family:
-    """A one-parameter family of CQLF conditions: maximise the level theta."""
+    """A one-parameter family of conditions: maximise the level ``theta``.
+
+    Subclasses say what is specific to their certificates; the engine does the rest.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    lbars : list of numpy.ndarray
+        The reduced generators (orthonormal basis).
+    make_problem : callable
+        Builds the solver model (declared once, lazily: a search that needs no solve builds
+        none).
+    limit : float
+        An upper end of the level (``h_nec``, ``h_fals``, a mode-wise rate limit).
+    base : float
+        A level already certified: a candidate counts only above it.
+    """
 
     name = ""
     limit_basis = "limit"
@@ -65,54 +89,103 @@ class Family:
     #: it (None: always). A probe far above every candidate rarely succeeds, and a solve of a
     #: large family (path-complete pieces) is expensive.
     probe_gap: float | None = None
+    #: Whether the search opens with that probe at all (a family searched between two known
+    #: levels starts at the midpoint instead).
+    probe = True
+    #: Whether the problem takes a Dinkelbach normalizer (``center=``, ``d_level=``): then the
+    #: engine takes scaled Dinkelbach steps, otherwise bracket steps (midpoint, secant).
+    dinkelbach = True
+    #: Bracket steps: whether they take the secant of the margins (otherwise plain midpoints,
+    #: for a margin that says little about the distance to the limit), and the name they are
+    #: logged under (None: "bisect" and "secant").
+    secant = True
+    step_name: str | None = None
 
     def __init__(self, gs: GraphSet, lbars: list[np.ndarray],
-                 make_problem: Callable[[], CQLFProblem], limit: float, base: float) -> None:
+                 make_problem: Callable[[], Any], limit: float, base: float) -> None:
         self.gs, self.lbars = gs, lbars
         self._make = make_problem
-        self._problem: CQLFProblem | None = None
+        self._problem: Any = None
         self.limit, self.base = limit, base
+        self._exact: dict[int, tuple[Candidate, Any]] = {}
 
     @property
-    def problem(self) -> CQLFProblem:
+    def problem(self) -> Any:
         if self._problem is None:
             self._problem = self._make()
         return self._problem
 
-    def value(self, P: np.ndarray) -> float:  # pragma: no cover - abstract
-        raise NotImplementedError
-
-    # -- what is specific to the kind of candidate (defaults: one matrix P, a CQLF)
     @property
     def claims_h(self) -> bool:
         """Whether the level is ``h`` itself (an exact construction's ``claim_h`` then
         counts: it is proved where it was built)."""
         return self.name == "h"
 
-    def own_level(self, P: np.ndarray, near: float | None = None) -> float:
-        """The level a candidate certifies; ``near`` is a level it was solved at (a hint for
-        families whose own level is found by a local scan). Default: :meth:`value`."""
-        return self.value(P)
+    # -- solving at a level
+    def solve(self, theta: float, *, center: np.ndarray | None = None, coarse: bool = False,
+              p_margin: bool = True, max_calls: int = 2) -> Any:
+        """One solve at level ``theta`` (an outcome with ``status``, ``margin``, ``P``,
+        ``calls``, ``seconds`` and ``accurate``). Default: the problem's ``solve`` with the
+        levels of :meth:`levels` and, for a Dinkelbach step, the centre and the derivatives
+        :meth:`dlevels`."""
+        return self.problem.solve(center=center, d_level=self.dlevels(theta),
+                                  max_calls=max_calls, coarse=coarse, p_margin=p_margin,
+                                  **self.levels(theta))
+
+    @property
+    def label(self) -> str:
+        """What the candidates of a solve are called (their certificates' ``method``)."""
+        return getattr(self.problem, "label", "SDP (Clarabel, cvxpy)")
+
+    def candidate(self, out: Any, theta: float) -> Candidate:
+        """The candidate of a solve at ``theta``."""
+        return Candidate(self.label, out.P, level=theta)
+
+    def value(self, P: np.ndarray) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def own_level(self, cand: Candidate, near: float | None = None) -> float:
+        """The level a candidate certifies by itself; ``near`` is a level it was solved at (a
+        hint for families whose own level is found by a local scan). Default:
+        :meth:`value` of its ``P``."""
+        return self.value(cand.P)
 
     def condition(self, P: np.ndarray) -> float:
         """Condition number that decides whether a candidate survives 52-bit rounding."""
         return float(np.linalg.cond(P))
 
+    # -- rounding and the exact check
     def rational(self, cand: Candidate) -> Any:
         """The candidate rounded to exact rationals in the basis ``y_i = x_i - x_n``."""
         return cand.rational()
 
     def verify(self, gs: GraphSet, h: Fraction, rho: Fraction, kappa: Fraction,
-               exact: Any) -> CheckResult:
+               exact: Any) -> CheckResult:  # pragma: no cover - abstract
         """The exact verifier of a rounded candidate at a rational claim."""
-        return verify_lmis(gs, h, rho, kappa, exact)
+        raise NotImplementedError
 
     def make_certificate(self, gs: GraphSet, h: Fraction, rho: Fraction, kappa: Fraction,
-                         exact: Any, method: str) -> Any:
+                         exact: Any, method: str) -> Any:  # pragma: no cover - abstract
         """The certificate of a verified candidate."""
-        return Certificate(gs, h, rho, kappa, tuple(tuple(r) for r in exact), method=method,
-                           created=now())
+        raise NotImplementedError
 
+    def prove(self, gs: GraphSet, cand: Candidate, h: Fraction, rho: Fraction,
+              kappa: Fraction, method: str) -> tuple[Any, CheckResult]:
+        """Round a candidate at the claim ``(h, rho, kappa)`` and prove it exactly.
+
+        Returns ``(certificate or None, the check)``. Default: :meth:`rational` (once per
+        candidate), :meth:`verify`, :meth:`make_certificate`; a family whose rounding depends
+        on the claim (the Gram matrices of an SOS certificate) overrides this."""
+        key = id(cand)
+        if key not in self._exact:
+            self._exact[key] = (cand, self.rational(cand))
+        exact = self._exact[key][1]
+        res = self.verify(gs, h, rho, kappa, exact)
+        if not res.valid:
+            return None, res
+        return self.make_certificate(gs, h, rho, kappa, exact, method), res
+
+    # -- the level
     def levels(self, theta: float) -> dict[str, float]:  # pragma: no cover - abstract
         raise NotImplementedError
 
@@ -133,106 +206,30 @@ class Family:
         """How a level is displayed in the trace (the DT factor shows kappa, not theta)."""
         return theta
 
-    def upper_bound(self, out: SolveOutcome, theta: float) -> float | None:
+    # -- bounds
+    def upper_bound(self, out: Any, theta: float) -> float | None:
         """An upper bound on the level implied by one accurate solve at ``theta``, or None.
 
-        The sign of the margin: clearly negative means no CQLF at ``theta`` (a solver
-        claim, not a proof)."""
+        The sign of the margin: clearly negative means no certificate of this family at
+        ``theta`` (a solver claim, not a proof)."""
         return theta if out.margin is not None and out.margin < _INFEASIBLE else None
 
-    def dual_bound(self, out: SolveOutcome) -> float | None:
-        """A level above which the solve's dual variables rule out a CQLF, or None."""
+    def dual_bound(self, out: Any) -> float | None:
+        """A level above which the solve's dual variables rule out a certificate, or None."""
         return None
-
-
-class HFamily(Family):
-    name = "h"
-    limit_basis = "h_nec"
-
-    def value(self, P: np.ndarray) -> float:
-        return own_h(P, self.lbars)
-
-    def levels(self, theta: float) -> dict[str, float]:
-        return {"h": theta, "rho": 0.0, "kappa": 1.0}
-
-    def dlevels(self, theta: float) -> dict[str, float]:
-        return {"h": 1.0}
-
-    def exact_levels(self, theta, P, slack):
-        return round_down(theta * (1 - slack)), Fraction(0), Fraction(1)
-
-    def dual_bound(self, out: SolveOutcome) -> float | None:
-        """The dual bound of a solve: no CQLF at any ``h > h_D`` (see :func:`dual_h_bound`)."""
-        return None if out.dt_duals is None else dual_h_bound(out.dt_duals, self.lbars)
-
-
-class RateFamily(Family):
-    def __init__(self, *args, h: Fraction, **kw) -> None:
-        super().__init__(*args, **kw)
-        self.h_exact = h
-        self.h = float(h)
-
-    def rates(self, P: np.ndarray) -> tuple[float, float]:
-        return own_rates(P, self.lbars, self.h)
-
-
-class RhoFamily(RateFamily):
-    """Best CT rate with consensus (kappa = 1) at fixed h."""
-
-    name = "rho_c"
-    limit_basis = "mode-wise limit"
-
-    def value(self, P):
-        if not own_h(P, self.lbars) > self.h:
-            return -math.inf
-        return self.rates(P)[0]
-
-    def levels(self, theta):
-        return {"h": self.h, "rho": theta, "kappa": 1.0}
-
-    def dlevels(self, theta):
-        return {"rho": 1.0}
-
-    def exact_levels(self, theta, P, slack):
-        return self.h_exact, max(Fraction(0), round_down(theta * (1 - slack))), Fraction(1)
-
-    def level_of(self, h, rho, kappa):
-        return float(rho)
-
-
-class KappaFamily(RateFamily):
-    """Best (smallest) DT factor at fixed h, searched as the DT decay exponent
-    ``theta = -ln(kappa) / 2`` so that ``rtol`` is relative to the contraction, not to
-    ``kappa`` (which is close to 1 for small h)."""
-
-    name = "kappa"
-    limit_basis = "mode-wise limit"
-
-    def value(self, P):
-        rho, kap = self.rates(P)
-        return dt_exponent(kap)
-
-    def levels(self, theta):
-        return {"h": self.h, "rho": 0.0, "kappa": math.exp(-2 * theta)}
-
-    def dlevels(self, theta):
-        return {"c": -2.0 * math.exp(-2 * theta) / self.h}
-
-    def exact_levels(self, theta, P, slack):
-        return self.h_exact, Fraction(0), kappa_up(math.exp(-2 * theta), slack)
-
-    def level_of(self, h, rho, kappa):
-        return dt_exponent(float(kappa))
-
-    def show(self, theta):
-        return math.exp(-2 * theta) if math.isfinite(theta) else float("nan")
 
 
 _MAX_EXPONENT = 50.0  # kappa = exp(-100): "zero" for a DT factor
 
 
 def dt_exponent(kappa: float) -> float:
-    """``-ln(kappa)/2`` (capped), or -inf when kappa >= 1 (no DT contraction)."""
+    """``-ln(kappa)/2`` (capped), or -inf when kappa >= 1 (no DT contraction).
+
+    Examples
+    --------
+    >>> round(dt_exponent(0.64), 6), dt_exponent(1.0)
+    (0.223144, -inf)
+    """
     if not kappa < 1:
         return -math.inf
     if kappa <= math.exp(-2 * _MAX_EXPONENT):
@@ -242,36 +239,15 @@ def dt_exponent(kappa: float) -> float:
 
 def kappa_up(kappa: float, slack: float) -> Fraction:
     """A rational DT factor above ``kappa`` by a fraction ``slack`` of its exponent:
-    ``kappa^(1 - slack)``, rounded up to 15 digits and capped at 1."""
+    ``kappa^(1 - slack)``, rounded up to 15 digits and capped at 1.
+
+    Examples
+    --------
+    >>> kappa_up(0.25, 0.5)
+    Fraction(1, 2)
+    """
     k = max(kappa, math.exp(-2 * _MAX_EXPONENT)) ** (1 - slack)
     return min(Fraction(1), round_up(k, digits=15))
-
-
-class AlphaFamily(RateFamily):
-    """Best combined rate alpha = min(rho_c, -ln(kappa)/2) of one P at fixed h."""
-
-    name = "alpha"
-    limit_basis = "mode-wise limit"
-
-    def value(self, P):
-        rho, kap = self.rates(P)
-        if not rho > 0:
-            return -math.inf
-        return min(rho, dt_exponent(kap))
-
-    def levels(self, theta):
-        return {"h": self.h, "rho": theta, "kappa": math.exp(-2 * theta)}
-
-    def dlevels(self, theta):
-        return {"rho": 1.0, "c": -2.0 * math.exp(-2 * theta) / self.h}
-
-    def exact_levels(self, theta, P, slack):
-        rho, kap = self.rates(P)
-        return (self.h_exact, max(Fraction(0), round_down(rho * (1 - slack))),
-                kappa_up(kap, slack))
-
-    def level_of(self, h, rho, kappa):
-        return min(float(rho), dt_exponent(float(kappa)))
 
 
 # ---------------------------------------------------------------------------- the engine
@@ -281,8 +257,48 @@ class Pooled:
     cand: Candidate
 
 
+@dataclass
+class _Chain:
+    """A Dinkelbach chain: its level, its centre, the levels it went through."""
+
+    level: float
+    P: np.ndarray
+    coarse: bool
+    hist: list[float] = field(default_factory=list)
+    crawl: int = 0
+
+
 class Engine:
-    """Runs one family's search and records its trace."""
+    """Runs one family's level search and records its trace.
+
+    Parameters
+    ----------
+    fam : Family
+    rtol : float
+        Stop when the bracket ``[best, top]`` is within ``rtol / 2`` (relative).
+    max_solves : int
+        Solver calls allowed.
+    steps : list of SearchStep
+        The trace is appended here.
+    progress : callable, optional
+        Called with every step.
+    deadline : Deadline, optional
+        An explicit time limit: no solve starts after it. None: the budget is solves.
+
+    Attributes
+    ----------
+    pool : list of Pooled
+        Every candidate that certifies something above the family's base.
+    hi, hi_basis : float, str
+        The upper end and what it rests on (the family's limit, or ``"solver"``: an accurate
+        solve found no certificate there, a claim about the family, not a proof).
+    top : float
+        Where the search stops looking: ``hi``, or lower where a solve gave no information
+        (bracket steps do not look above it again).
+    solves : int
+    stop_at : float or None
+        Stop once a candidate's own level exceeds it (a claim to decide).
+    """
 
     def __init__(self, fam: Family, rtol: float, max_solves: int, steps: list[SearchStep],
                  progress: Progress | None, deadline: Deadline | None = None) -> None:
@@ -296,20 +312,47 @@ class Engine:
         self.solves = 0
         self.stop_at: float | None = None   # stop once a candidate's own level exceeds it
         self.gs_for_claims = fam.gs
+        # bracket steps: no information above noinfo; the lower end of the bracket (the
+        # levels the solver found feasible); the secant's two sides and the last one moved
+        self.noinfo = math.inf
+        self.floor = fam.base
+        self._pos: tuple[float, float] | None = None
+        self._neg: tuple[float, float] | None = None
+        self._side = ""
+        # Dinkelbach steps: the running chain, the starts used, the plain probes made
+        self._chain: _Chain | None = None
+        self._used: list[np.ndarray] = []
+        self._tries = 0
+        self._probe_level = fam.limit
 
     # bookkeeping
     @property
     def best(self) -> Pooled | None:
         return max(self.pool, key=lambda p: p.theta) if self.pool else None
 
+    @property
+    def top(self) -> float:
+        return min(self.hi, self.noinfo)
+
+    @property
+    def bracketing(self) -> bool:
+        return not self.fam.dinkelbach
+
     def _scale(self, x: float) -> float:
         return max(abs(x), 1e-12)
+
+    def lower(self) -> float:
+        """The lower end of the bracket: the best candidate's level, or the levels the
+        solver found feasible (bracket steps), or the family's base."""
+        b = self.best
+        return max(b.theta if b is not None else -math.inf, self.floor)
 
     def close(self) -> bool:
         b = self.best
         if b is not None and self.stop_at is not None and b.theta > self.stop_at:
             return True   # certify(): a candidate reaches the claim, no need to go further
-        return b is not None and self.hi - b.theta <= 0.5 * self.rtol * self._scale(self.hi)
+        lo = self.lower()
+        return lo > -math.inf and self.top - lo <= 0.5 * self.rtol * self._scale(self.top)
 
     def log(self, kind: str, level: float, status: str, margin: float | None,
             own: float | None, seconds: float, note: str = "") -> None:
@@ -317,7 +360,7 @@ class Engine:
         show = self.fam.show
         step = SearchStep(len(self.steps) + 1, kind, show(level), status,
                           margin, None if own is None else show(own),
-                          show(b.theta) if b else float("nan"), show(self.hi),
+                          show(b.theta) if b else float("nan"), show(self.top),
                           seconds, (f"[{self.fam.name}] " + note).strip())
         self.steps.append(step)
         if self.progress is not None:
@@ -332,17 +375,18 @@ class Engine:
             return f"rejected: cond(P) = {cond:.1e} is too large for a 52-bit certificate"
         self.pool.append(Pooled(theta, cand))
         if self.hi_basis == "solver" and theta >= self.hi:
-            # a candidate beyond the solver's "no CQLF" claim refutes the claim
+            # a candidate beyond the solver's "no certificate" claim refutes the claim
             self.hi, self.hi_basis = self.fam.limit, self.fam.limit_basis
         return ""
 
     def add(self, cand: Candidate, kind: str = "candidate", seconds: float = 0.0) -> float:
-        theta = self.fam.own_level(cand.P, None)
+        """Pool a candidate that needs no solve (a closed form, a lower rung's certificate)."""
+        theta = self.fam.own_level(cand, None)
         if cand.claim_h is not None and cand.exact is not None and self.fam.claims_h:
             # an exact construction: its level is what the exact check proves, not what
             # floating point makes of an ill-conditioned P
-            res = self.fam.verify(self.gs_for_claims, cand.claim_h, Fraction(0), Fraction(1),
-                                  self.fam.rational(cand))
+            _, res = self.fam.prove(self.gs_for_claims, cand, cand.claim_h, Fraction(0),
+                                    Fraction(1), cand.label)
             if res.valid:
                 theta = max(theta, float_below(cand.claim_h)) if math.isfinite(theta) \
                     else float_below(cand.claim_h)
@@ -355,43 +399,80 @@ class Engine:
     def solve(self, kind: str, theta: float, center: np.ndarray | None, coarse: bool = False,
               p_margin: bool = True
               ) -> tuple[bool, float | None, float | None, np.ndarray | None]:
-        """One SDP at level theta (if the budget allows).
+        """One solve at level theta (if the budget allows).
 
-        Returns (accurate, margin, own level of the new P, the new P)."""
+        Returns (accurate, margin, own level of the new candidate, its P)."""
         left = self.max_solves - self.solves
         if left <= 0:
             return False, None, None, None
-        out = self.fam.problem.solve(center=center, d_level=self.fam.dlevels(theta),
-                                     max_calls=min(2, left), coarse=coarse,
-                                     p_margin=p_margin, **self.fam.levels(theta))
+        fam = self.fam
+        out = fam.solve(theta, center=center, coarse=coarse, p_margin=p_margin,
+                        max_calls=min(2, left))
         self.solves += out.calls
         own = None
+        admitted = False
         note = "no information at this step"
         if coarse:
             note = "coarse tolerance; " + note
-        extra = getattr(self.fam.problem, "describe_last", None)
+        extra = getattr(fam.problem, "describe_last", None)
         if extra is not None:
             note = f"{note}; {extra()}"
-        if out.accurate:
+        # bracket steps also pool what an inaccurate solve proposes (only the exact check
+        # decides); it bounds nothing
+        proposes = out.accurate or (self.bracketing and out.P is not None
+                                    and out.margin is not None and out.margin > _CONVERGED)
+        if proposes:
             assert out.P is not None and out.margin is not None
-            own = self.fam.own_level(out.P, theta)
-            label = getattr(self.fam.problem, "label", "SDP (Clarabel, cvxpy)")
-            note = self._admit(own, Candidate(label, out.P)) + (
-                f"; {extra()}" if extra is not None else "")
+            cand = fam.candidate(out, theta)
+            own = fam.own_level(cand, theta)
+            if self.bracketing and math.isfinite(own):
+                own = min(own, self.top)   # bracket steps do not look above their top
+            why = self._admit(own, cand)
+            admitted = not why
+            note = why + (f"; {extra()}" if extra is not None else "")
+        if out.accurate:
             # a first-order solver's negative margin is no claim of infeasibility
-            claims = getattr(self.fam.problem, "claims_infeasibility", True)
-            bound = None if coarse or not claims else self.fam.upper_bound(out, theta)
+            claims = getattr(fam.problem, "claims_infeasibility", True)
+            bound = None if coarse or not claims else fam.upper_bound(out, theta)
             if bound is not None and bound < self.hi and (
                     self.best is None or bound > self.best.theta):
                 self.hi, self.hi_basis = bound, "solver"
+                if self.bracketing:
+                    note = "no certificate of this family at this level (solver claim)"
             if not coarse and out.margin < 0:
-                dual = self.fam.dual_bound(out)
-                if dual is not None and out.dt_duals is not None:
+                dual = fam.dual_bound(out)
+                if dual is not None and getattr(out, "dt_duals", None) is not None:
                     self.duals.append((dual, out.dt_duals))
+        if self.bracketing:
+            self._bracket(theta, out, admitted)
         self.log(kind, theta, out.status, out.margin, own, out.seconds, note)
         if not out.accurate:
             return False, None, None, None
         return True, out.margin, own, out.P
+
+    def _bracket(self, theta: float, out: Any, admitted: bool) -> None:
+        """What a solve at ``theta`` says of the bracket (bracket steps): a feasible accurate
+        answer whose candidate was pooled is a point below the limit (the lower end moves up
+        to it, its margin is the secant's positive side), a clearly infeasible one a point
+        above it (a solver claim, the negative side); anything else is no information, and
+        the search does not look above ``theta`` again. The Illinois correction halves the
+        weight of the side that did not move twice in a row."""
+        m = out.margin
+        if admitted and out.accurate and m is not None and m > _CONVERGED:
+            self.floor = max(self.floor, theta)
+            self._pos = (theta, m)
+            if self._side == "pos" and self._neg is not None:
+                self._neg = (self._neg[0], 0.5 * self._neg[1])
+            self._side = "pos"
+        elif out.accurate and m is not None and m < _INFEASIBLE:
+            # (the solver claim itself lowered hi)
+            if self._neg is None or theta < self._neg[0]:
+                self._neg = (theta, m)
+            if self._side == "neg" and self._pos is not None:
+                self._pos = (self._pos[0], 0.5 * self._pos[1])
+            self._side = "neg"
+        elif not admitted:
+            self.noinfo = min(self.noinfo, theta)
 
     def budget(self) -> bool:
         if self.deadline is not None and self.solves and self.deadline.expired():
@@ -405,118 +486,162 @@ class Engine:
                  and self.fam.condition(p.cand.P) < _MAX_CHAIN_COND]
         return max(fresh, key=lambda p: p.theta) if fresh else None
 
+    # ------------------------------------------------------------------------ the search
     def run(self) -> None:
-        fam, rtol = self.fam, self.rtol
+        """The level search: a probe near the limit, then steps (Dinkelbach or bracket)
+        until the bracket is within ``rtol``, a claim is reached, the strategy has nothing
+        more to try or the budget is spent."""
+        fam = self.fam
         if self.close() or not self.budget():
             return
         # 1. probe near the limit
-        probe = fam.limit - 0.5 * rtol * self._scale(fam.limit)
+        probe = fam.limit - 0.5 * self.rtol * self._scale(fam.limit)
+        self._probe_level = probe
         b = self.best
-        if fam.probe_gap is None or b is None or (
-                fam.limit - b.theta <= fam.probe_gap * self._scale(fam.limit)):
+        if fam.probe and (fam.probe_gap is None or b is None or (
+                fam.limit - b.theta <= fam.probe_gap * self._scale(fam.limit))):
             self.solve("probe", probe, None if b is None else b.cand.P)
-        # no well-conditioned P yet: plain margins (P >= t I keeps P well conditioned), at the
-        # best level found so far, then lower and lower toward the base level
-        theta = probe
-        tries = 0
-        while self._starts([]) is None and self.budget() and tries < 5:
-            b = self.best
-            first = tries == 0 and b is not None
-            theta = b.theta if first else fam.base + (theta - fam.base) / 4
-            self.solve("probe", theta, None)
-            tries += 1
-        # 2./3. Chains of Dinkelbach steps, each from a well-conditioned start: every step
-        # jumps to the new P's own level; geometric progress triggers an extrapolated probe.
-        # A chain that stalls below the best level gives way to the next start; one that
-        # stalls at the top is followed by 4., a solve just above it (the bracket).
-        used: list[np.ndarray] = []
+        # 2. steps
+        step = self._dinkelbach_step if fam.dinkelbach else self._bracket_step
+        while not self.close() and self.budget():
+            if not step():
+                return
+
+    def _bracket_step(self) -> bool:
+        """One bracket step: the midpoint of ``[lower, top]``, or the secant of the margins
+        at the two sides (Illinois-corrected) kept 5% inside the bracket."""
+        lo, top = self.lower(), self.top
+        if not (math.isfinite(lo) and top > lo):
+            return False
+        width = top - lo
+        theta, kind = lo + 0.5 * width, "bisect"
+        pos, neg = self._pos, self._neg
+        if self.fam.secant and pos is not None and neg is not None and pos[1] > 0 > neg[1]:
+            guess = pos[0] + (neg[0] - pos[0]) * pos[1] / (pos[1] - neg[1])
+            theta, kind = min(max(guess, lo + 0.05 * width), top - 0.05 * width), "secant"
+        self.solve(self.fam.step_name or kind, theta, None)
+        return True
+
+    def _dinkelbach_step(self) -> bool:
+        """One scaled Dinkelbach step of the running chain (a chain starts from the best
+        well-conditioned pooled candidate not used yet; before any, plain probes lower and
+        lower toward the base level). Every step jumps to the new P's own level and is posed
+        just above the current one, so the step that finds no improvement is also the solve
+        that bounds the bracket from above; geometric progress triggers an extrapolated probe.
+        A chain that stalls below the best level gives way to the next start; one that stalls
+        at the top ends the search. Returns False when the search is over."""
+        fam, rtol = self.fam, self.rtol
+        ch = self._chain
+        if ch is None:
+            start = self._starts(self._used)
+            if start is None:
+                if self._used or self._tries >= 5:
+                    return False
+                # no well-conditioned P yet: plain margins (P >= t I keeps P well
+                # conditioned), at the best level found so far, then lower and lower
+                b = self.best
+                first = self._tries == 0 and b is not None
+                self._probe_level = b.theta if first else \
+                    fam.base + (self._probe_level - fam.base) / 4
+                self.solve("probe", self._probe_level, None)
+                self._tries += 1
+                return True
+            self._used.append(start.cand.P)
+            # later chains start near the end: full accuracy
+            ch = self._chain = _Chain(start.theta, start.cand.P, coarse=len(self._used) == 1,
+                                      hist=[start.theta])
         # an inexact (first-order) solver: follow the own levels while they improve by more
         # than min_step rtol per solve; its margins are no bracket
         inexact = not getattr(fam.problem, "claims_infeasibility", True)
         min_step = getattr(fam.problem, "min_step", 0.25)
-        while not self.close() and self.budget():
-            start = self._starts(used)
-            if start is None:
-                return
-            used.append(start.cand.P)
-            level, P = start.theta, start.cand.P
-            hist, crawl = [level], 0
-            coarse = len(used) == 1  # later chains start near the end: full accuracy
-            while not self.close() and self.budget():
-                # each step is posed just above the current level, so the step that finds
-                # no improvement is also the solve that bounds the bracket from above
-                target = level + 0.5 * rtol * self._scale(level)
-                ok, margin, own, newP = self.solve("dinkelbach", target, P, coarse=coarse)
-                if not ok:  # no answer: retry once with the plain normalisation
-                    ok, margin, own, newP = self.solve("dinkelbach", target, None)
-                step = (own - level) if ok and own is not None and math.isfinite(own) else 0.0
-                if not (ok and margin is not None and (margin > _CONVERGED or inexact)
-                        and step > min_step * rtol * self._scale(level)):
-                    if coarse:
-                        coarse = False  # a coarse answer decides nothing: redo it accurately
-                        continue
-                    if inexact:
-                        break
-                    if ok and margin is not None and margin > _INFEASIBLE and self.budget():
-                        # "feasible" but no better P (solver accuracy at the boundary): ask
-                        # once more with the plain normalisation, for the bracket
-                        self.solve("bracket", target, None)
-                    break
-                # full accuracy once the steps become small
-                coarse = coarse and step > 1e3 * rtol * self._scale(level)
-                level, P = own, newP
-                # steps far too small to reach the upper end (e.g. a Jordan block: the
-                # supremum is not attained and P degenerates): stop after three of them
-                crawl = crawl + 1 if step < 0.02 * (self.hi - level + step) else 0
-                if crawl >= 3 and not inexact:  # (a first-order search is budgeted instead)
-                    return
-                hist.append(level)
-                if len(hist) >= 3 and self.budget():
-                    d1, d2 = hist[-2] - hist[-3], hist[-1] - hist[-2]
-                    # (not once the steps are within ~100 rtol: Dinkelbach is superlinear there)
-                    if d1 > 0 and 0 < d2 < d1 and d2 > 100 * rtol * self._scale(level):
-                        r = d2 / d1
-                        guess = min(hist[-1] + d2 * r / (1 - r),
-                                    self.hi - 0.5 * rtol * self._scale(self.hi))
-                        if guess > level + rtol * self._scale(level):
-                            ok, _, own, newP = self.solve("extrapolate", guess, P,
-                                                          coarse=coarse)
-                            if ok and own is not None and own > level:
-                                level, P = own, newP
-                                hist.append(level)
-            best = self.best
+        level = ch.level
+        target = level + 0.5 * rtol * self._scale(level)
+        ok, margin, own, newP = self.solve("dinkelbach", target, ch.P, coarse=ch.coarse)
+        if not ok:  # no answer: retry once with the plain normalisation
+            ok, margin, own, newP = self.solve("dinkelbach", target, None)
+        step = (own - level) if ok and own is not None and math.isfinite(own) else 0.0
+        if not (ok and margin is not None and (margin > _CONVERGED or inexact)
+                and step > min_step * rtol * self._scale(level)):
+            if ch.coarse:
+                ch.coarse = False  # a coarse answer decides nothing: redo it accurately
+                return True
+            self._chain = None
+            if not inexact and ok and margin is not None and margin > _INFEASIBLE \
+                    and self.budget():
+                # "feasible" but no better P (solver accuracy at the boundary): ask once
+                # more with the plain normalisation, for the bracket
+                self.solve("bracket", target, None)
             # a chain that stalled clearly below the best level gives way to the next start
             # (a few rtol: the bracket solve's own P may sit a hair above the chain's end)
-            if best is None or self.close() or level < best.theta - 4 * rtol * self._scale(
-                    best.theta):
-                continue  # this chain stalled below the best level: next start
-            return  # the chain stalled at the top, after a solve just above it
+            best = self.best
+            return best is None or self.close() or level < best.theta - 4 * rtol * \
+                self._scale(best.theta)
+        assert own is not None and newP is not None
+        # full accuracy once the steps become small
+        ch.coarse = ch.coarse and step > 1e3 * rtol * self._scale(level)
+        level, P = own, newP
+        ch.level, ch.P = level, P
+        # steps far too small to reach the upper end (e.g. a Jordan block: the supremum is
+        # not attained and P degenerates): stop after three of them
+        ch.crawl = ch.crawl + 1 if step < 0.02 * (self.hi - level + step) else 0
+        if ch.crawl >= 3 and not inexact:  # (a first-order search is budgeted instead)
+            return False
+        hist = ch.hist
+        hist.append(level)
+        if len(hist) >= 3 and self.budget():
+            d1, d2 = hist[-2] - hist[-3], hist[-1] - hist[-2]
+            # (not once the steps are within ~100 rtol: Dinkelbach is superlinear there)
+            if d1 > 0 and 0 < d2 < d1 and d2 > 100 * rtol * self._scale(level):
+                r = d2 / d1
+                guess = min(hist[-1] + d2 * r / (1 - r),
+                            self.hi - 0.5 * rtol * self._scale(self.hi))
+                if guess > level + rtol * self._scale(level):
+                    ok, _, own, newP = self.solve("extrapolate", guess, P, coarse=ch.coarse)
+                    if ok and own is not None and own > level:
+                        ch.level, ch.P = own, newP
+                        hist.append(own)
+        return True
 
+    # ------------------------------------------------------------------------ rounding
     def certificate(self, gs: GraphSet, method_prefix: str = ""
                     ) -> tuple[Any, CheckResult | None]:
-        """Round the best candidates to rationals and prove them exactly (a
-        :class:`lmicons.Certificate`, or the family's kind of certificate)."""
+        """Round the best candidates to rationals and prove them exactly (the family's kind
+        of certificate): each at its own level backed off by ``rtol/20``, ``rtol/5`` and
+        ``rtol/2`` (an exact construction first at the level it was built for; after a
+        bracket step also at the level its solve was posed at, where the solver found it
+        feasible with a margin). Only claims above the family's base count."""
+        fam = self.fam
         last: CheckResult | None = None
-        for pooled in sorted(self.pool, key=lambda p: -p.theta)[:6]:
-            P_rat = self.fam.rational(pooled.cand)
-            claim = pooled.cand.claim_h if self.fam.claims_h else None
-            for slack in ([None] if claim is not None else []) + [
-                    self.rtol / 20, self.rtol / 5, self.rtol / 2]:
+        for pooled in sorted(self.pool, key=lambda p: -p.theta)[:_ROUNDED]:
+            cand = pooled.cand
+            claim = cand.claim_h if fam.claims_h else None
+            slacks: list[float | None] = ([None] if claim is not None else []) + [
+                self.rtol / 20, self.rtol / 5, self.rtol / 2]
+            at = cand.level if self.bracketing else None
+            if at is not None:
+                slacks.append(-1.0)       # the level of its solve
+            tried: set[tuple[Fraction, Fraction, Fraction]] = set()
+            for slack in slacks:
                 try:
-                    h, rho, kap = ((claim, Fraction(0), Fraction(1)) if slack is None else
-                                   self.fam.exact_levels(pooled.theta, pooled.cand.P, slack))
+                    if slack is None:
+                        h, rho, kap = claim, Fraction(0), Fraction(1)
+                    elif slack < 0:
+                        h, rho, kap = fam.exact_levels(at, cand.P, 0.0)
+                    else:
+                        h, rho, kap = fam.exact_levels(pooled.theta, cand.P, slack)
                 except (ArgumentError, ValueError, OverflowError):
                     break
                 if h <= 0 or not (0 < kap <= 1):
                     break
-                res = self.fam.verify(gs, h, rho, kap, P_rat)
+                if not fam.level_of(h, rho, kap) > fam.base or (h, rho, kap) in tried:
+                    continue
+                tried.add((h, rho, kap))
+                cert, res = fam.prove(gs, cand, h, rho, kap, method_prefix + cand.label)
                 last = res
-                self.log("exact-check", self.fam.level_of(h, rho, kap),
+                self.log("exact-check", fam.level_of(h, rho, kap),
                          "valid" if res.valid else "invalid", None, None, res.seconds,
-                         res.reason if not res.valid else pooled.cand.label)
-                if res.valid:
-                    cert = self.fam.make_certificate(gs, h, rho, kap, P_rat,
-                                                     method_prefix + pooled.cand.label)
+                         res.reason if not res.valid else cand.label)
+                if cert is not None:
                     return cert, res
         return None, last
 

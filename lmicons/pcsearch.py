@@ -109,11 +109,11 @@ class PathCompleteHFamily(_Pieces, Family):
     def claims_h(self) -> bool:
         return True
 
-    def own_level(self, P: np.ndarray, near: float | None = None) -> float:
-        return own_h_pieces(P, self.lbars, self.num_edges, near=near, hi=2.0 * self.limit)
+    def own_level(self, cand: Candidate, near: float | None = None) -> float:
+        return self.value(cand.P, near)
 
-    def value(self, P: np.ndarray) -> float:
-        return self.own_level(P, None)
+    def value(self, P: np.ndarray, near: float | None = None) -> float:
+        return own_h_pieces(P, self.lbars, self.num_edges, near=near, hi=2.0 * self.limit)
 
     def levels(self, theta: float) -> dict[str, float]:
         return {"h": theta, "rho": 0.0, "kappa": 1.0}

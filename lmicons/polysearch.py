@@ -30,6 +30,8 @@ from fractions import Fraction
 import flint
 import numpy as np
 
+from .candidates import Candidate
+from .engine import Engine, Family
 from .exact import dyadic_symmetric_matrix, float_below, fmpq_matrix, identity, round_down
 from .graphs import GraphSet
 from .jsonio import now
@@ -41,14 +43,11 @@ from .subspace import orthonormal_reduced, rational_reduced
 from .verify import CheckResult
 from .work import Deadline
 
-__all__ = ["DegreeSetup", "DegreeSearch", "Level", "search_at_degree", "max_h_at_degree",
-           "certify_at_degree", "degree_plan", "sector_degree"]
+__all__ = ["DegreeSetup", "DegreeSearch", "Level", "PolyFamily", "search_at_degree",
+           "max_h_at_degree", "certify_at_degree", "degree_plan", "sector_degree"]
 
-Log = Callable[[str, float, str, float | None, float | None, float, str], None]
-
-# a solve with a margin above this is a candidate; below _INFEASIBLE (accurate) bounds h
+# a solve with a margin above this is a candidate
 _FEASIBLE = 1e-9
-_INFEASIBLE = -1e-8
 # numerical positivity used by the own-level scan (scaled units, trace P = M)
 _POSITIVE = 1e-10
 
@@ -287,6 +286,62 @@ def _own_level(setup: DegreeSetup, out: PolySolveOutcome, level: Level, start: f
     return good
 
 
+class PolyFamily(Family):
+    """The polynomial (SOS) conditions of degree ``2 d`` as a family of the level search.
+
+    Its problem takes no Dinkelbach normalizer, so the engine takes bracket steps (midpoint,
+    then the secant of the margins with the Illinois correction), starting between the level a
+    lower degree certified (``base``) and the upper end (``limit``) with no probe. A
+    candidate is a solve (``P`` and the null parts of its Gram matrices, which stay valid at
+    every level); its own level is found by a scan (:func:`_own_level`); it is rounded at the
+    claim itself (the Gram matrices depend on the levels) and proved by
+    :func:`lmicons.polynomial.verify_polynomial` (:meth:`DegreeSetup.exact`).
+    """
+
+    dinkelbach = False
+    probe = False
+    limit_basis = "upper"
+
+    def __init__(self, setup: DegreeSetup, level: Level, lo: float, hi: float) -> None:
+        super().__init__(setup.gs, [], lambda: setup.problem, limit=hi, base=lo)
+        self.setup, self.lev = setup, level
+        self.name = f"{level.kind}, degree {2 * setup.d}"
+        self.step_name = "sos" if setup.form == "sos" else "plain-lift"
+
+    @property
+    def claims_h(self) -> bool:
+        return False
+
+    @property
+    def label(self) -> str:
+        return "SOS (Clarabel, cvxpy)"
+
+    def solve(self, theta: float, *, center: np.ndarray | None = None, coarse: bool = False,
+              p_margin: bool = True, max_calls: int = 2) -> PolySolveOutcome:
+        h, rho, kap = self.lev.floats(theta)
+        return self.setup.problem.solve(h=h, rho=rho, kappa=kap, max_calls=max_calls)
+
+    def candidate(self, out: PolySolveOutcome, theta: float) -> Candidate:
+        return Candidate(self.label, out.P, level=theta, data=out)
+
+    def own_level(self, cand: Candidate, near: float | None = None) -> float:
+        start = cand.level if near is None else near
+        if start is None or cand.data is None:
+            return -math.inf
+        return _own_level(self.setup, cand.data, self.lev, start, self.limit)
+
+    def prove(self, gs: GraphSet, cand: Candidate, h: Fraction, rho: Fraction,
+              kappa: Fraction, method: str) -> tuple[PolynomialCertificate | None, CheckResult]:
+        return self.setup.exact(cand.data, h, rho, kappa, method=method)
+
+    def exact_levels(self, theta: float, P: np.ndarray, slack: float
+                     ) -> tuple[Fraction, Fraction, Fraction]:
+        return self.lev.exact(theta * (1 - slack))
+
+    def level_of(self, h: Fraction, rho: Fraction, kappa: Fraction) -> float:
+        return self.lev.value(h, rho, kappa)
+
+
 def search_at_degree(gs: GraphSet, d: int, level: Level, lo: float, hi: float, *,
                      rtol: float = 1e-4, max_solves: int = 12, form: str = "sos",
                      progress: Callable[[SearchStep], None] | None = None,
@@ -306,7 +361,7 @@ def search_at_degree(gs: GraphSet, d: int, level: Level, lo: float, hi: float, *
     hi : float
         An upper end (``h_fals`` or ``h_nec`` for ``h``; the mode-wise limit for a rate).
     rtol : float
-        Stop when the bracket of this degree is narrower than ``rtol`` relative.
+        Stop when the bracket of this degree is narrower than ``rtol / 2`` relative.
     max_solves : int
         SDP budget.
     form : {"sos", "plain"}
@@ -333,103 +388,32 @@ def search_at_degree(gs: GraphSet, d: int, level: Level, lo: float, hi: float, *
 
     Notes
     -----
-    Each step solves the margin problem at a trial level (midpoint, then the secant of the
-    margins with the Illinois correction), jumps to the new ``P``'s own level (a scan: the
-    conditions are polynomial in ``h``, and the Gram matrices' null parts stay valid at every
-    level), and stops when ``(hi - lo) / hi <= rtol`` or the budget is spent. The best
-    candidates are then rounded and proved (:meth:`DegreeSetup.exact`). Cost per solve on
-    5 agents, m = 2: about 0.03 s at degree 4, 0.3-0.5 s at degree 6, 8-20 s at degree 8.
+    The level search of :class:`lmicons.engine.Engine` over :class:`PolyFamily`: each step
+    solves the margin problem at a trial level (midpoint, then the secant of the margins with
+    the Illinois correction), jumps to the new ``P``'s own level (a scan: the conditions are
+    polynomial in ``h``, and the Gram matrices' null parts stay valid at every level), and
+    stops when the bracket is within ``rtol / 2`` or the budget is spent. The best candidates
+    are then rounded and proved (:meth:`DegreeSetup.exact`). Cost per solve on 5 agents,
+    m = 2: about 0.03 s at degree 4, 0.3-0.5 s at degree 6, 8-20 s at degree 8.
     """
     t0 = time.perf_counter()
     setup = DegreeSetup(gs, d, form)
-    trace = steps if steps is not None else []
-    tag = f"[{level.kind}, degree {2 * d}]"
-    best, top = lo, hi
-
-    def log(kind: str, lev: float, status: str, margin: float | None, own: float | None,
-            secs: float, note: str = "") -> None:
-        step = SearchStep(len(trace) + 1, kind, lev, status, margin, own, best, top, secs,
-                          (tag + " " + note).strip())
-        trace.append(step)
-        if progress is not None:
-            progress(step)
-
-    def scale(x: float) -> float:
-        return max(abs(x), 1e-12)
-
-    pool: list[tuple[float, float, PolySolveOutcome]] = []   # (own level, solve level, out)
-    pos: tuple[float, float] | None = None                   # (level, margin > 0)
-    neg: tuple[float, float] | None = None                   # (level, margin < 0), lowest
-    claim: float | None = None
-    side = ""  # which end the last step moved (Illinois: halve the other end's weight)
-    while setup.solves < max_solves and (top - best) > rtol * scale(top):
-        if deadline is not None and setup.solves and deadline.expired():
-            break
-        width = top - best
-        theta = best + 0.5 * width
-        if pos is not None and neg is not None and pos[1] > 0 > neg[1]:
-            guess = pos[0] + (neg[0] - pos[0]) * pos[1] / (pos[1] - neg[1])
-            theta = min(max(guess, best + 0.05 * width), top - 0.05 * width)
-        h, rho, kap = level.floats(theta)
-        out = setup.problem.solve(h=h, rho=rho, kappa=kap,
-                                  max_calls=min(2, max_solves - setup.solves))
-        setup.solves += out.calls
-        own = None
-        if out.P is not None and out.margin is not None and out.margin > _FEASIBLE:
-            own = _own_level(setup, out, level, theta, top)
-            if math.isfinite(own):
-                pool.append((own, theta, out))
-                best = max(best, own)
-                if out.accurate:
-                    pos = (theta, out.margin)
-                    if side == "pos" and neg is not None:
-                        neg = (neg[0], 0.5 * neg[1])
-                    side = "pos"
-            else:
-                own = None
-        if out.accurate and out.margin is not None and out.margin < _INFEASIBLE and own is None:
-            # no certificate of this degree at theta (a solver claim): it bounds this degree
-            top = min(top, theta)
-            claim = top
-            if neg is None or theta < neg[0]:
-                neg = (theta, out.margin)
-            if side == "neg" and pos is not None:
-                pos = (pos[0], 0.5 * pos[1])
-            side = "neg"
-        elif own is None:
-            # no information (an inaccurate answer, a margin within rounding of 0, or a P
-            # whose own level is not positive): do not look above theta again
-            top = min(top, theta)
-        log("sos" if form == "sos" else "plain-lift", theta, out.status, out.margin, own,
-            out.seconds)
-    cert: PolynomialCertificate | None = None
-    last: CheckResult | None = None
-    for own, at, out in sorted(pool, key=lambda p: -p[0])[:3]:
-        tried = set()
-        for theta in [own - s * scale(own) for s in (rtol / 20, rtol / 5, rtol / 2)] + [at]:
-            hq, rq, kq = level.exact(theta)
-            if not level.value(hq, rq, kq) > lo or (hq, rq, kq) in tried:
-                continue
-            tried.add((hq, rq, kq))
-            c, res = setup.exact(out, hq, rq, kq)
-            last = res
-            log("exact-check", level.value(hq, rq, kq), "valid" if res.valid else "invalid",
-                None, None, res.seconds, "" if res.valid else res.reason)
-            if c is not None:
-                cert = c
-                break
-        if cert is not None:
-            break
+    fam = PolyFamily(setup, level, lo, hi)
+    eng = Engine(fam, rtol, max_solves, steps if steps is not None else [], progress,
+                 deadline=deadline)
+    eng.run()
+    cert, last = eng.certificate(gs)
+    claim = eng.hi if eng.hi_basis == "solver" else None
     seconds = time.perf_counter() - t0
     if cert is None:
-        why = ("no solve found a certificate above the lower degree's" if not pool else
+        why = ("no solve found a certificate above the lower degree's" if not eng.pool else
                f"no candidate survived the exact check ({last.reason if last else 'none'})")
-        return DegreeSearch(2 * d, setup.M, None, None, claim, setup.solves, seconds, why)
+        return DegreeSearch(2 * d, setup.M, None, None, claim, eng.solves, seconds, why)
     got = level.value(cert.h, cert.rho_c, cert.kappa)
     if level.kind == "h":
         got = float_below(cert.h)
-    return DegreeSearch(2 * d, setup.M, cert, got, claim, setup.solves, seconds,
-                        f"certified {level.kind} = {got:.10g} exactly ({setup.solves} solves)")
+    return DegreeSearch(2 * d, setup.M, cert, got, claim, eng.solves, seconds,
+                        f"certified {level.kind} = {got:.10g} exactly ({eng.solves} solves)")
 
 
 def max_h_at_degree(gs: GraphSet, d: int, lo: float, hi: float, **kw) -> DegreeSearch:

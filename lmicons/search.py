@@ -35,20 +35,11 @@ from typing import Any
 
 from .bounds import analytic_bounds
 from .candidates import Candidate, cheap_candidates, commuting_levels, own_h, own_rates
+from .cqlf import AlphaFamily, HFamily, KappaFamily, RhoFamily
 from .cycles import cycle_str
 from .disproof import dt_mode_disproof, h_nec_upper, spanning_tree_disproof
 from .dualproof import dual_h_bound, prove_no_cqlf, prove_upper
-from .engine import (
-    AlphaFamily,
-    Engine,
-    Family,
-    HFamily,
-    KappaFamily,
-    RhoFamily,
-    check_budget,
-    check_rtol,
-    dt_exponent,
-)
+from .engine import Engine, Family, check_budget, check_rtol, dt_exponent
 from .errors import ArgumentError
 from .exact import decimal_str, float_above, float_below, to_level
 from .falsify import smallest_falsified_h
