@@ -5,7 +5,7 @@ A *family* (:class:`Family`) maps a level ``theta`` (``h``, ``rho_c``, the DT ex
 model once, says how to solve it at a level, the level a candidate certifies by itself, how to
 round a candidate to an exact certificate and which verifier proves it, and optionally a dual
 bound. The families are the CQLF's (:mod:`lmicons.cqlf`), the polynomial (SOS) ones of each
-degree (:mod:`lmicons.polysearch`), the S-procedure's of a sector (:mod:`lmicons.sector_search`),
+degree (:mod:`lmicons.polysearch`), the S-procedure's of a sector (:mod:`lmicons.sector_family`),
 the path-complete ones (:mod:`lmicons.pcsearch`) and the dwell ones (:mod:`lmicons.dwellsearch`).
 
 The engine owns the strategy, written once (docs/DESIGN.md sections 4, 10, 11, 14): it pools
@@ -197,6 +197,12 @@ class Family:
         """The rational ``(h, rho_c, kappa)`` to prove for a candidate at level theta,
         backed off by a fraction ``slack`` in the safe direction."""
         raise NotImplementedError
+
+    def claim_at(self, theta: float, cand: Candidate, slack: float
+                 ) -> tuple[Fraction, Fraction, Fraction]:
+        """The rational claim to prove for a candidate at level ``theta`` backed off by
+        ``slack``. Default: :meth:`exact_levels` of its ``P``."""
+        return self.exact_levels(theta, cand.P, slack)
 
     def level_of(self, h: Fraction, rho: Fraction, kappa: Fraction) -> float:
         """The level a rational claim stands for (for the trace)."""
@@ -626,9 +632,9 @@ class Engine:
                     if slack is None:
                         h, rho, kap = claim, Fraction(0), Fraction(1)
                     elif slack < 0:
-                        h, rho, kap = fam.exact_levels(at, cand.P, 0.0)
+                        h, rho, kap = fam.claim_at(at, cand, 0.0)
                     else:
-                        h, rho, kap = fam.exact_levels(pooled.theta, cand.P, slack)
+                        h, rho, kap = fam.claim_at(pooled.theta, cand, slack)
                 except (ArgumentError, ValueError, OverflowError):
                     break
                 if h <= 0 or not (0 < kap <= 1):

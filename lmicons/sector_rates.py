@@ -1,7 +1,7 @@
 """Best certified decay rates for every coupling in a sector (``max_decay_rate(sector=)``).
 
-Three bisections on the S-procedure LMI of :mod:`lmicons.sector_lmi` share the machinery of
-:mod:`lmicons.sector_search` (candidates, bisection with jumps, exact rounding): the CT rate
+Three level searches (:class:`lmicons.engine.Engine`) over the S-procedure families of
+:mod:`lmicons.sector_family` (candidates, bisection with jumps, exact rounding): the CT rate
 ``rho_c`` with consensus, the DT factor ``kappa``, and the combined rate ``alpha`` of one
 ``(P, multipliers)``. Each candidate is proved by
 :func:`~lmicons.sector_certificate.verify_sector_lmis`. ``gamma1 = gamma2`` is the linear
@@ -18,23 +18,17 @@ from fractions import Fraction
 from typing import Any
 
 from .bounds import analytic_bounds
-from .engine import check_rtol, dt_exponent, kappa_up
+from .candidates import Candidate
+from .engine import Engine, check_rtol, dt_exponent, kappa_up
 from .errors import ArgumentError
 from .exact import float_above, float_below, fraction_str, round_down, to_level
 from .graphs import GraphSet
 from .results import DecayRateResult, SearchStep, Verdict
 from .sector import as_sector, edge_forms
 from .sector_certificate import SectorCertificate
+from .sector_family import SectorFamily
 from .sector_lmi import SectorProblem, own_h, own_rates
-from .sector_search import (
-    Progress,
-    _Bisection,
-    _Cand,
-    _certify_pool,
-    _rational_certificate,
-    _sector_disproof,
-    wrap_certificate,
-)
+from .sector_search import Progress, _sector_disproof, wrap_certificate
 
 __all__ = ["max_decay_rate_sector"]
 
@@ -131,51 +125,52 @@ def max_decay_rate_sector(
     steps: list[SearchStep] = []
     orth = [ef.orthonormal() for ef in forms]
 
-    def rates(c: _Cand) -> tuple[float, float]:
-        return own_rates(c.P, c.lams, c.mus, orth, sec, hf)
+    def rates(c: Candidate) -> tuple[float, float]:
+        lams, mus = c.data
+        return own_rates(c.P, lams, mus, orth, sec, hf)
 
-    def consensus(c: _Cand) -> bool:
-        return own_h(c.P, c.mus, orth, sec) > hf
+    def consensus(c: Candidate) -> bool:
+        return own_h(c.P, c.data[1], orth, sec) > hf
 
-    def own_rho(c: _Cand) -> float:
+    def own_rho(c: Candidate) -> float:
         return rates(c)[0] if consensus(c) else -math.inf
 
-    def own_kap(c: _Cand) -> float:
+    def own_kap(c: Candidate) -> float:
         return dt_exponent(rates(c)[1])
 
-    def own_alpha(c: _Cand) -> float:
+    def own_alpha(c: Candidate) -> float:
         rho, kap = rates(c)
         return min(rho, dt_exponent(kap))
 
     def run(name: str, ct: bool, levels: Callable[[float], dict[str, float]],
-            own: Callable[[_Cand], float], limit: float,
-            exact: Callable[[_Cand, float, float], tuple[Fraction, Fraction]]
-            ) -> tuple[_Bisection, SectorCertificate | None]:
-        prob = problem(ct)
-        bis = _Bisection(name, lambda th: prob.solve(sec, h=hf, **levels(th)), own, 0.0, limit,
-                         rtol, max_solves, steps, progress)
-        if limit > 0 and math.isfinite(limit):
-            bis.run(first=limit * (1 - 0.5 * rtol))
+            own: Callable[[Candidate], float], limit: float,
+            exact: Callable[[Candidate, float, float], tuple[Fraction, Fraction]],
+            level_of: Callable[[Fraction, Fraction], float]
+            ) -> SectorCertificate | None:
+        fam = SectorFamily(gs, sec, problem(ct), name, lambda th: {"h": hf, **levels(th)}, own,
+                           lambda c, th, s: (hq, *exact(c, th, s)),
+                           lambda h, rho, kap: level_of(rho, kap), limit)
+        if not (limit > 0 and math.isfinite(limit)):
+            return None
+        eng = Engine(fam, rtol, max_solves, steps, progress)
+        eng.run()
+        return eng.certificate(gs)[0]
 
-        def build(cand: _Cand, theta: float, slack: float) -> SectorCertificate | None:
-            rq, kq = exact(cand, theta, slack)
-            return _rational_certificate(gs, sec, cand, hq, rq, kq)
+    kc = run("kappa", False, lambda th: {"kappa": math.exp(-2 * th)}, own_kap, th_lim,
+             lambda c, th, s: (Fraction(0), kappa_up(math.exp(-2 * th), s)),
+             lambda rho, kap: dt_exponent(float(kap)))
+    rc = run("rho_c", True, lambda th: {"rho": th}, own_rho, rho_lim,
+             lambda c, th, s: (max(Fraction(0), round_down(th * (1 - s))), Fraction(1)),
+             lambda rho, kap: float(rho))
 
-        cert, _ = _certify_pool(bis, build, rtol)
-        return bis, cert
-
-    kb, kc = run("kappa", False, lambda th: {"kappa": math.exp(-2 * th)}, own_kap, th_lim,
-                 lambda c, th, s: (Fraction(0), kappa_up(math.exp(-2 * th), s)))
-    rb, rc = run("rho_c", True, lambda th: {"rho": th}, own_rho, rho_lim,
-                 lambda c, th, s: (max(Fraction(0), round_down(th * (1 - s))), Fraction(1)))
-
-    def exact_alpha(c: _Cand, th: float, s: float) -> tuple[Fraction, Fraction]:
+    def exact_alpha(c: Candidate, th: float, s: float) -> tuple[Fraction, Fraction]:
         rho, kap = rates(c)
         return max(Fraction(0), round_down(min(rho, th) * (1 - s))), kappa_up(
             max(kap, math.exp(-2 * th)), s)
 
-    ab, ac = run("alpha", True, lambda th: {"rho": th, "kappa": math.exp(-2 * th)}, own_alpha,
-                 a_lim if a_lim is not None else rho_lim, exact_alpha)
+    ac = run("alpha", True, lambda th: {"rho": th, "kappa": math.exp(-2 * th)}, own_alpha,
+             a_lim if a_lim is not None else rho_lim, exact_alpha,
+             lambda rho, kap: min(float(rho), dt_exponent(float(kap))))
     if ac is not None and (rc is None or ac.rho_c > rc.rho_c):
         rc = ac
     if ac is not None and (kc is None or ac.kappa < kc.kappa):

@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from fractions import Fraction
 from typing import Any
 
@@ -42,11 +42,10 @@ from .bounds import analytic_bounds, nonlinear_protocol_bound
 from .counterexample import Counterexample
 from .cycles import check_cycle, cycle_str
 from .disproof import dt_mode_disproof, h_nec_upper, rate_disproof, spanning_tree_disproof
-from .engine import _INFEASIBLE, check_rtol
+from .engine import Engine, check_rtol
 from .errors import ArgumentError
 from .exact import (
     decimal_str,
-    dyadic_symmetric_matrix,
     float_above,
     float_below,
     fraction_str,
@@ -68,8 +67,10 @@ from .results import (
 )
 from .sector import Sector, as_sector, closed_form_limit, edge_forms, linear_text
 from .sector_certificate import SectorCertificate, SectorCounterexample, scale_cycle
-from .sector_lmi import SectorProblem, own_h
-from .subspace import identity_rational, orth_to_rational
+from .sector_family import SDP_LABEL as _SDP_LABEL
+from .sector_family import h_family, rational_certificate, sdp_candidate
+from .sector_lmi import SectorProblem
+from .subspace import identity_rational
 from .verify import CheckResult
 
 __all__ = ["certify_sector", "max_certified_h_sector", "find_counterexample_sector",
@@ -77,7 +78,6 @@ __all__ = ["certify_sector", "max_certified_h_sector", "find_counterexample_sect
 
 Progress = Callable[[SearchStep], None]
 
-_SDP_LABEL = "S-procedure SDP (Clarabel, cvxpy)"
 # certify() aims max_certified_h's search at the claim: its default tolerance and budget
 _SEARCH_RTOL = 1e-6
 _CLAIM_SOLVES = 40
@@ -140,42 +140,7 @@ def _sector_disproof(gs: GraphSet, sector: Sector, h: Fraction, rho_c: Fraction 
     return None
 
 
-# ---------------------------------------------------------------------------- candidates
-@dataclass(frozen=True)
-class _Cand:
-    """A numeric candidate: ``P`` (orthonormal basis), CT multipliers ``lams`` and DT
-    multipliers ``mus`` per unit ``h`` (None when absent)."""
-
-    P: np.ndarray
-    lams: tuple[np.ndarray, ...] | None
-    mus: tuple[np.ndarray, ...] | None
-    label: str = _SDP_LABEL
-
-
-def _dyadic(v: np.ndarray, bits: int = 52) -> tuple[Fraction, ...]:
-    """Nonnegative rationals ``k / 2^e`` (one exponent per vector, ``bits`` bits for the
-    largest entry)."""
-    v = np.clip(np.asarray(v, dtype=float), 0.0, None)
-    big = float(np.max(v)) if v.size else 0.0
-    if big == 0.0 or not math.isfinite(big):
-        return tuple(Fraction(0) for _ in v)
-    e = bits - 1 - math.frexp(big)[1]
-    d = Fraction(2) ** e
-    return tuple(Fraction(round(math.ldexp(float(x), e))) / d for x in v)
-
-
-def _rational_certificate(gs: GraphSet, sector: Sector, cand: _Cand, h: Fraction,
-                          rho_c: Fraction, kappa: Fraction) -> SectorCertificate:
-    """Round a candidate to an exact certificate at ``(h, rho_c, kappa)`` (not checked)."""
-    P = tuple(tuple(r) for r in dyadic_symmetric_matrix(orth_to_rational(cand.P), bits=52))
-    assert cand.mus is not None
-    mus = tuple(_dyadic(m) for m in cand.mus)
-    dt = tuple(tuple(h * v for v in m) for m in mus)
-    ct = mus if cand.lams is None else tuple(_dyadic(m) for m in cand.lams)
-    return SectorCertificate(gs, sector, h, rho_c, kappa, P, ct, dt, method=cand.label,
-                             created=now())
-
-
+# ---------------------------------------------------------------------------- closed form
 def closed_form_certificate(gs: GraphSet, sector: Sector, h: Fraction) -> SectorCertificate:
     """The undirected closed form: ``V = |x - mean(x) 1|^2`` with explicit multipliers.
 
@@ -328,8 +293,7 @@ def certify_sector(
     out = prob.solve(sec, h=float(hq), rho=float(rq), kappa=float(kq))
     notes: list[str] = []
     if out.accurate and out.margin is not None and out.margin > 0:
-        cert = _rational_certificate(gs, sec, _Cand(out.P, out.ct_multipliers,
-                                                    out.dt_multipliers), hq, rq, kq)
+        cert = rational_certificate(gs, sec, sdp_candidate(out), hq, rq, kq)
         res = cert.check()
         if res.valid:
             return result(Verdict.CERTIFIED, f"{_SDP_LABEL} at h = {fraction_str(hq)} proved "
@@ -347,20 +311,20 @@ def certify_sector(
         # the search of max_certified_h (same trajectory), stopped once a candidate's own
         # level reaches h: a level max-h certifies is certified here too
         dprob = SectorProblem(edge_forms(gs), ct=False, dt=True)
-        bis = _h_bisection(gs, sec, dprob, _SEARCH_RTOL, _CLAIM_SOLVES, [], None,
-                           stop_at=float(hq))
+        eng = Engine(h_family(gs, sec, dprob), _SEARCH_RTOL, _CLAIM_SOLVES, [], None)
+        eng.stop_at = float(hq)
+        eng.run()
         solves += dprob.solves
-        for theta, cand in sorted(bis.pool, key=lambda p: -p[0])[:4]:
-            if not theta >= float(hq) * (1 - 1e-9):
+        for pooled in sorted(eng.pool, key=lambda p: -p.theta)[:4]:
+            if not pooled.theta >= float(hq) * (1 - 1e-9):
                 break
-            cert = _rational_certificate(gs, sec, cand, hq, rq, kq)
-            res = cert.check()
-            if res.valid:
+            cert, res = eng.fam.prove(gs, pooled.cand, hq, rq, kq, _SDP_LABEL)
+            if cert is not None:
                 return result(Verdict.CERTIFIED, f"{_SDP_LABEL} (the max-h search aimed at h = "
                               f"{fraction_str(hq)}) proved exactly: {res.reason}",
                               certificate=cert, check=res, method=_SDP_LABEL,
                               sdp_solves=solves)
-        best = max((t for t, _ in bis.pool), default=0.0)
+        best = max((p.theta for p in eng.pool), default=0.0)
         notes.append(f"the S-procedure search aimed at h reached h = {best:.10g} "
                      f"({dprob.solves} solves)")
     if falsify:
@@ -375,106 +339,6 @@ def certify_sector(
                      f"{f.searched_length} steps examined)")
     return result(Verdict.INCONCLUSIVE, "; ".join(notes) + ". The S-procedure with a common "
                   "quadratic V is only sufficient", method=_SDP_LABEL, sdp_solves=solves)
-
-
-# ---------------------------------------------------------------------------- the searches
-class _Bisection:
-    """Bisection with jumps on one level ``theta`` (feasible set ``[base, theta*)``): solve
-    at a trial level; an optimal answer with ``t > 0`` moves the lower end to the candidate's
-    own level, one with ``t < 0`` (or no answer) lowers the upper end (a solver claim)."""
-
-    def __init__(self, name: str, solve: Callable[[float], Any],
-                 own: Callable[[Any], float], lo: float, hi: float, rtol: float,
-                 max_solves: int, steps: list[SearchStep], progress: Progress | None) -> None:
-        self.name, self._solve, self._own = name, solve, own
-        self.lo, self.hi, self.rtol, self.max_solves = lo, hi, rtol, max_solves
-        self.claim: float | None = None   # lowest level the solver claims no certificate at
-        self.hi_limit = hi
-        self.steps, self.progress = steps, progress
-        self.pool: list[tuple[float, _Cand]] = []
-        self.solves = 0
-
-    @property
-    def best(self) -> float:
-        return max((t for t, _ in self.pool), default=-math.inf)
-
-    def step(self, kind: str, theta: float) -> None:
-        out = self._solve(theta)
-        self.solves += out.calls
-        own = None
-        note = "no information at this step"
-        if out.accurate and out.margin > 0:
-            cand = _Cand(out.P, out.ct_multipliers, out.dt_multipliers)
-            own = self._own(cand)
-            if math.isfinite(own) and own > 0 and float(np.linalg.cond(out.P)) < 1e12:
-                self.pool.append((min(own, self.hi_limit), cand))
-                note = ""
-            else:
-                note = "the candidate certifies nothing here"
-            self.lo = max(self.lo, theta, own if own is not None and math.isfinite(own) else 0)
-        elif out.accurate and out.margin is not None and out.margin < _INFEASIBLE:
-            self.hi = theta
-            self.claim = theta if self.claim is None else min(self.claim, theta)
-            note = "no S-procedure certificate at this level (solver claim)"
-        else:
-            # no answer, or a margin within rounding of 0: not a claim about this level,
-            # but the bisection does not look above it again
-            self.hi = theta
-            note = "no information: the bisection stays below this level (not a claim)"
-        step = SearchStep(len(self.steps) + 1, kind, theta, out.status, out.margin, own,
-                          max(self.best, 0.0), self.hi, out.seconds,
-                          f"[{self.name}] {note}".strip())
-        self.steps.append(step)
-        if self.progress is not None:
-            self.progress(step)
-
-    def run(self, first: float | None = None, stop_at: float | None = None) -> None:
-        """Probe at ``first``, then bisect until the bracket is within ``rtol``, the budget
-        is spent or (``stop_at``) a candidate's own level reaches ``stop_at``."""
-        self.hi_limit = self.hi
-
-        def reached() -> bool:
-            return stop_at is not None and self.best >= stop_at
-
-        if first is not None and self.solves < self.max_solves:
-            self.step("probe", first)
-        while (self.solves < self.max_solves and not reached()
-               and self.hi - self.lo > 0.5 * self.rtol * self.hi):
-            self.step("bisect", 0.5 * (self.lo + self.hi))
-
-
-def _h_bisection(gs: GraphSet, sec: Sector, prob: SectorProblem, rtol: float, max_solves: int,
-                 steps: list[SearchStep], progress: Progress | None,
-                 stop_at: float | None = None) -> _Bisection:
-    """The S-procedure search over ``h`` (max_certified_h's, and certify's aimed at a claim:
-    the same trajectory, stopped at ``stop_at``)."""
-    h_nec = analytic_bounds(gs).h_nec / float(sec.gamma2)
-    bis = _Bisection("h", lambda th: prob.solve(sec, h=th),
-                     lambda c: own_h(c.P, c.mus, prob.orth, sec), 0.0, h_nec, rtol,
-                     max_solves, steps, progress)
-    bis.run(first=h_nec * (1 - 0.5 * rtol), stop_at=stop_at)
-    return bis
-
-
-def _certify_pool(bis: _Bisection, build: Callable[[_Cand, float, float], SectorCertificate | None],
-                  rtol: float) -> tuple[SectorCertificate | None, CheckResult | None]:
-    """Round the best pooled candidates to rationals and prove them exactly."""
-    last = None
-    for theta, cand in sorted(bis.pool, key=lambda p: -p[0])[:4]:
-        for slack in (rtol / 20, rtol / 5, rtol / 2):
-            cert = build(cand, theta, slack)
-            if cert is None:
-                break
-            res = cert.check()
-            last = res
-            bis.steps.append(SearchStep(len(bis.steps) + 1, "exact-check", theta,
-                                        "valid" if res.valid else "invalid", None, None,
-                                        bis.best, bis.hi, res.seconds,
-                                        f"[{bis.name}] " + (cand.label if res.valid
-                                                             else res.reason)))
-            if res.valid:
-                return cert, res
-    return None, last
 
 
 def max_certified_h_sector(
@@ -604,19 +468,13 @@ def max_certified_h_sector(
                 cert = c
                 break
     if cert is None:
-        forms = edge_forms(gs)
-        prob = SectorProblem(forms, ct=False, dt=True)
-
-        def build(cand: _Cand, theta: float, slack: float) -> SectorCertificate | None:
-            hq = round_down(theta * (1 - slack))
-            return None if hq <= 0 else _rational_certificate(gs, sec, cand, hq, Fraction(0),
-                                                              Fraction(1))
-
-        bis = _h_bisection(gs, sec, prob, rtol, max_solves, steps, progress)
+        prob = SectorProblem(edge_forms(gs), ct=False, dt=True)
+        eng = Engine(h_family(gs, sec, prob), rtol, max_solves, steps, progress)
+        eng.run()
         solves = prob.solves
-        cert, res = _certify_pool(bis, build, rtol)
-        if bis.claim is not None and bis.claim < nec_up:
-            hi, basis = bis.claim, "s-procedure"
+        cert, res = eng.certificate(gs)
+        if eng.hi_basis == "solver" and eng.hi < nec_up:
+            hi, basis = eng.hi, "s-procedure"
     seconds = time.perf_counter() - t0
     common: dict[str, Any] = dict(graph_set=gs.name, h_hi_proved=nec_up,
                                   h_hi_proved_basis="h_nec/gamma2", sector=sec)
