@@ -20,6 +20,7 @@ is
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from fractions import Fraction
 from typing import Any
 
@@ -42,8 +43,11 @@ from .ladder import LADDER_SOLVES, POLYTOPE_BUDGET, RUNG_SOLVES, plan_ladder
 from .lmi import block_margins
 from .pcsearch import certify_path_complete
 from .polysearch import certify_at_degree, degree_plan, sector_degree
+from .protocol import at_gain_certify
 from .quadratic import Certificate
 from .results import CertifyResult, Verdict
+from .sector import as_sector
+from .sector_search import certify_sprocedure
 from .stochastic import stochastic_certificate
 from .subspace import orthonormal_reduced
 from .verify import CheckResult, verify_lmis
@@ -214,7 +218,7 @@ def certify(
     sector : Sector, pair or "G1,G2", optional
         Certify the paper's nonlinear protocol ``u_i = sum_j a_ij f(x_j - x_i)`` (DT:
         ``h`` times it) for *every* odd coupling ``f`` in the sector ``[gamma1, gamma2]``
-        (:func:`lmicons.sector_search.certify_sector`): the certificate is then a
+        (:func:`lmicons.sector_search.certify_sprocedure`): the certificate is then a
         :class:`~lmicons.sector_certificate.SectorCertificate`.
     method : {"auto", "cqlf", "sos", "path-complete", "polytope"}
         The rungs tried after the quadratic certificate and the cycle search, as in
@@ -270,14 +274,6 @@ def certify(
         from .dwelldecide import certify_dwell  # noqa: PLC0415 - no cycle
 
         return certify_dwell(gs, h, dwell, falsify=falsify, max_solves=16 if use_sdp else 0)
-    if sector is not None:
-        from .sector_search import certify_sector  # noqa: PLC0415 - optional path, no cycle
-
-        sector_degree(degree, sector)
-        return certify_sector(gs, h, sector, rho_c=rho_c, kappa=kappa, use_sdp=use_sdp,
-                              falsify=falsify, falsify_max_length=falsify_max_length,
-                              degree=degree, method=method, order=order,
-                              time_limit=time_limit)
     t0 = time.perf_counter()
     deadline = Deadline(time_limit)
     hq = to_level(h, "h")
@@ -285,6 +281,19 @@ def certify(
     kq = to_level(kappa, "kappa")
     if not kq <= 1:
         raise ArgumentError(f"kappa must be in (0, 1], got {kappa!r}")
+    if sector is not None:
+        sec = as_sector(sector)
+        sector_degree(degree, sector)
+        if sec.is_linear:
+            # the linear protocol at gamma h, with its whole ladder; its proofs are wrapped
+            g = sec.gamma1
+            r = certify(gs, g * hq, rho_c=rq / g, kappa=kq, use_sdp=use_sdp, falsify=falsify,
+                        falsify_max_length=falsify_max_length, degree=degree, method=method,
+                        order=order, time_limit=time_limit)
+            return replace(at_gain_certify(r, sec, hq, rq), seconds=time.perf_counter() - t0)
+        # the S-procedure family; counterexamples may use the gain gamma2
+        return certify_sprocedure(gs, hq, sec, rq, kq, use_sdp=use_sdp, falsify=falsify,
+                                  falsify_max_length=falsify_max_length, method=method)
     dmax, auto = degree_plan(degree)
     if falsify_max_length is not None and (isinstance(falsify_max_length, bool) or not
                                            isinstance(falsify_max_length, int)

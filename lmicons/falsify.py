@@ -51,7 +51,9 @@ from .errors import ArgumentError
 from .exact import to_level
 from .graphs import GraphSet
 from .hfals import FalsifiedH, smallest_falsified_h
+from .protocol import at_gain_falsify
 from .results import FalsifyResult, Verdict
+from .sector import as_sector
 from .smp import _canonical as _primitive_rotation
 from .smp import product_budget
 
@@ -377,7 +379,7 @@ def find_counterexample(
     sector : Sector, pair or "G1,G2", optional
         Search for the nonlinear protocol with every coupling in the sector: the linear
         coupling ``gamma2 z`` is in the class, so its cycles are searched
-        (:func:`lmicons.sector_search.find_counterexample_sector`; ``taus`` are then the
+        (:func:`lmicons.protocol.at_gain_falsify`; ``taus`` are then the
         nonlinear protocol's durations).
     dwell : Dwell, int or mapping, optional
         Search dwell-respecting cycles instead (an int is the DT dwell ``K``):
@@ -428,12 +430,16 @@ def find_counterexample(
                                          max_products=max_products, norm=norm, taus=taus,
                                          max_checks=max_checks)
     if sector is not None:
-        from .sector_search import find_counterexample_sector  # noqa: PLC0415 - no cycle
-
-        return find_counterexample_sector(gs, h, sector, max_length=max_length, taus=taus,
-                                          modes=modes, norm=norm, max_level=max_level,
-                                          max_checks=max_checks, max_products=max_products,
-                                          time_limit=time_limit)
+        # the coupling f(z) = gamma2 z is in the class: the linear search at gamma2 h (CT
+        # durations gamma2 tau), its cycle translated back
+        sec = as_sector(sector)
+        hq, g = to_level(h, "h"), sec.gamma2
+        lin_taus = None if taus is None else [g * to_level(t, f"taus[{i}]")
+                                              for i, t in enumerate(taus)]
+        return at_gain_falsify(find_counterexample(
+            gs, g * hq, max_length=max_length, taus=lin_taus, modes=modes, norm=norm,
+            max_level=max_level, max_checks=max_checks, max_products=max_products,
+            time_limit=time_limit), sec, hq)
     t0 = time.perf_counter()
     if time_limit is not None:
         if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not (

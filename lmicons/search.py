@@ -35,8 +35,9 @@ from typing import Any
 
 from .bounds import analytic_bounds
 from .candidates import Candidate, cheap_candidates, commuting_levels, own_h, own_rates
+from .counterexample import Counterexample
 from .cqlf import AlphaFamily, HFamily, KappaFamily, RhoFamily
-from .cycles import cycle_str
+from .cycles import check_cycle, cycle_str
 from .disproof import dt_mode_disproof, h_nec_upper, spanning_tree_disproof
 from .dualproof import dual_h_bound, prove_no_cqlf, prove_upper
 from .engine import Engine, Family, check_budget, check_rtol, dt_exponent
@@ -49,8 +50,12 @@ from .ladder import PC_MAX_ORDER, RUNG_SOLVES, climb_max_h, climb_rates, plan_la
 from .lmi import CQLFProblem
 from .polylmi import FORMS
 from .polysearch import degree_plan, sector_degree
+from .protocol import at_gain_max_h, at_gain_rates, wrap_counterexample
 from .quadratic import Certificate
 from .results import DecayRateResult, MaxHResult, SearchStep, Verdict
+from .sector import Sector, as_sector, linear_text
+from .sector_rates import rates_sprocedure
+from .sector_search import max_h_sprocedure
 from .stochastic import stochastic_certificate
 from .subspace import orthonormal_reduced
 from .work import Deadline, pinned
@@ -122,7 +127,7 @@ def max_certified_h(
         (``"sos"``, default, or ``"plain"``).
     sector : Sector, pair or "G1,G2", optional
         Bracket the limit for every odd coupling ``f`` in the sector (the paper's nonlinear
-        protocol, :func:`lmicons.sector_search.max_certified_h_sector`): ``h_lo`` by an
+        protocol, :func:`lmicons.sector_search.max_h_sprocedure`): ``h_lo`` by an
         S-procedure certificate (undirected sets: the exact limit, no SDP), ``h_fals`` and
         ``h_nec`` for ``f = gamma2 z``, Corollary 1's bound as ``paper_bound``.
     solver : {"auto", "clarabel", "first-order"}
@@ -177,15 +182,6 @@ def max_certified_h(
 
         return max_h_dwell(gs, dwell, rtol=max(rtol, 1e-6), max_solves=max_solves,
                            falsify=falsify, falsify_options=falsify_options, progress=progress)
-    if sector is not None:
-        from .sector_search import max_certified_h_sector  # noqa: PLC0415 - no cycle
-
-        sector_degree(degree, sector)
-        return max_certified_h_sector(gs, sector, rtol=rtol, max_solves=max_solves,
-                                      progress=progress, falsify=falsify,
-                                      falsify_options=falsify_options, degree=degree,
-                                      degree_options=degree_options, solver=solver,
-                                      method=method, order=order, time_limit=time_limit)
     t0 = time.perf_counter()
     deadline = Deadline(time_limit)
     rtol = check_rtol(rtol)
@@ -197,6 +193,22 @@ def max_certified_h(
         v = (falsify_options or {}).get(key)
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
             raise ArgumentError(f"falsify_options[{key!r}] must be an integer >= 1, got {v!r}")
+    sec = None if sector is None else as_sector(sector)
+    if sec is not None:
+        sector_degree(degree, sector)
+        if sec.is_linear:
+            # the linear protocol at gamma h, its whole ladder; every level divided by gamma
+            return at_gain_max_h(max_certified_h(
+                gs, rtol=rtol, max_solves=max_solves, progress=progress, falsify=falsify,
+                falsify_options=falsify_options, degree=degree, degree_options=degree_options,
+                solver=solver, method=method, order=order, time_limit=time_limit), sec)
+        # the S-procedure family; counterexamples may use the gain gamma2
+        r, nec_lin = max_h_sprocedure(gs, sec, rtol=rtol, max_solves=max_solves,
+                                      progress=progress, method=method)
+        if not falsify or r.verdict is Verdict.DISPROVED:
+            return r
+        return _with_falsification(gs, r, t0, dict(falsify_options or {}), nec_lin,
+                                   sector=sec)
     dopts = _degree_options(degree, degree_options)
     plan_ladder(gs, degree, method=method, order=order)          # one-line errors up front
     climbs = method != "cqlf" and not (method == "auto" and degree_plan(degree) == (1, False))
@@ -344,17 +356,24 @@ _FALSIFY_MAX_LENGTH = 16
 
 
 def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
-                        options: dict[str, Any], nec_up: float,
-                        progress: Progress | None = None) -> MaxHResult:
+                        options: dict[str, Any], nec_up: float | Fraction,
+                        progress: Progress | None = None, sector: Sector | None = None
+                        ) -> MaxHResult:
     """Add ``h_fals`` (a checked counterexample) to a max-h result; ``nec_up`` is the
-    proved upper bound of ``h_nec`` (a single DT mode fails there). ``h_fals`` is the
-    crossing of the best cycle found (:func:`lmicons.smallest_falsified_h`)."""
+    proved upper bound of the linear ``h_nec`` (a single DT mode fails there). ``h_fals`` is
+    the crossing of the best cycle found (:func:`lmicons.smallest_falsified_h`).
+
+    For a sector the counterexample may use the gain ``gamma2`` (``f(z) = gamma2 z`` is in
+    the class): the linear search runs at ``gamma2 h`` and its cycle is translated back
+    (:func:`lmicons.protocol.wrap_counterexample`); on an undirected set the closed form is
+    the limit, and one single-mode check at ``nec_up`` settles ``h_fals``."""
     t1 = time.perf_counter()
+    g = Fraction(1) if sector is None else sector.gamma2
     top = nec_up
     if not (math.isfinite(top) and top > 0):
         return r
     hi = Fraction(top)
-    lo = Fraction(r.certificate.h) if r.certificate is not None else hi * Fraction(1, 10**6)
+    lo = g * Fraction(r.certificate.h) if r.certificate is not None else hi * Fraction(1, 10**6)
     if lo >= hi:
         lo = hi * (1 - Fraction(1, 10**12))
     options.setdefault("max_length", _FALSIFY_MAX_LENGTH)
@@ -363,9 +382,9 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
     fsteps: list[SearchStep] = []
 
     def report(run: Any, best: Any) -> None:
-        top = float_above(best.h) if best is not None else float(hi)
+        top = float_above(best.h / g) if best is not None else float(hi / g)
         status = "disproved" if run.beats_lower else "inconclusive"
-        step = SearchStep(len(r.trace) + len(fsteps) + 1, "falsify", float(run.h), status,
+        step = SearchStep(len(r.trace) + len(fsteps) + 1, "falsify", float(run.h / g), status,
                           None, None, r.h_lo, top, run.seconds,
                           f"[h_fals] {run.products} products, cycles of up to "
                           f"{run.searched_length} steps; best checked h_fals {top:.10g}")
@@ -373,34 +392,51 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
         if progress is not None:
             progress(step)
 
-    res = smallest_falsified_h(gs, lo, hi, progress=report, **options)
-    cex, runs = res.counterexample, res.runs
+    if sector is not None and gs.undirected:
+        cex, runs, products, cut, settled = None, (), 0, "", ""
+        for name in gs.graph_names:
+            c = check_cycle(gs, hi, [("DT", name)])
+            if c.valid:
+                cex = Counterexample(gs, hi, (("DT", name),), c)
+                break
+        limited = False
+    else:
+        res = smallest_falsified_h(gs, lo, hi, progress=report, **options)
+        cex, runs, products, limited = res.counterexample, res.runs, res.products, \
+            res.time_limited
+        cut = ("; the time limit cut the counterexample search (the best checked h_fals so "
+               "far is reported; it depends on the machine)" if limited else "")
+        settled = (f"; no cycle of up to {res.settled_length} steps grows faster at h_fals"
+                   if res.settled else "")
     secs = time.perf_counter() - t1
-    products = res.products
-    cut = ("; the time limit cut the counterexample search (the best checked h_fals so far "
-           "is reported; it depends on the machine)" if res.time_limited else "")
+    below = "h_nec" if sector is None else "h_nec / gamma2"
     if cex is None:
-        note = (f"; no counterexample found below h_nec ({len(runs)} searches, "
+        note = (f"; no counterexample found below {below} ({len(runs)} searches, "
                 f"{products} products examined)") + cut
         return replace(r, reason=r.reason + note, falsify_searches=len(runs),
                        trace=r.trace + tuple(fsteps),
                        falsify_products=products, falsify_seconds=secs,
-                       time_limited=r.time_limited or res.time_limited,
+                       time_limited=r.time_limited or limited,
                        seconds=time.perf_counter() - t0)
-    h_fals = float_above(cex.h)
+    shown = cex if sector is None else wrap_counterexample(cex, sector, g)
+    assert shown is not None
+    h_fals = float_above(shown.h)
     gap = (h_fals - r.h_lo) / h_fals
     lo_text = decimal_str(r.certificate.h if r.certificate is not None else r.h_lo, up=False)
-    settled = (f"; no cycle of up to {res.settled_length} steps grows faster at h_fals"
-               if res.settled else "")
-    note = (f"; h_fals = {decimal_str(cex.h, up=True)}: the cycle {cycle_str(cex.cycle)} does "
-            f"not converge there ({cex.evidence.method}), so the true limit lies in "
-            f"[{lo_text}, {decimal_str(cex.h, up=True)}] (relative width {gap:.1e})"
+    up_text = decimal_str(shown.h, up=True)
+    if sector is None:
+        what, where = f"the cycle {cycle_str(cex.cycle)}", "the true limit"
+    else:
+        what = f"with f(z) = {linear_text(g)} the cycle {cycle_str(shown.cycle)}"
+        where = "the true limit for the sector"
+    note = (f"; h_fals = {up_text}: {what} does not converge there ({cex.evidence.method}), "
+            f"so {where} lies in [{lo_text}, {up_text}] (relative width {gap:.1e})"
             ) + settled + cut
-    return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=cex,
+    return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=shown,
                    trace=r.trace + tuple(fsteps),
                    falsify_searches=len(runs), falsify_products=products,
                    falsify_seconds=secs, seconds=time.perf_counter() - t0,
-                   time_limited=r.time_limited or res.time_limited)
+                   time_limited=r.time_limited or limited)
 
 
 @pinned
@@ -444,7 +480,7 @@ def max_decay_rate(
         As in :func:`max_certified_h`.
     sector : Sector, pair or "G1,G2", optional
         The best rates of ``V`` certified for every odd coupling in the sector
-        (:func:`lmicons.sector_rates.max_decay_rate_sector`).
+        (:func:`lmicons.sector_rates.rates_sprocedure`).
     method : {"auto", "path-complete"}
         ``"path-complete"``: also lower the DT factor with path-complete certificates of
         orders 1 to ``order`` (default 4; :func:`lmicons.min_kappa_path_complete`). They claim
@@ -479,19 +515,22 @@ def max_decay_rate(
     For undirected sets (``P = I``) and single diagonalizable digraphs
     (``P = (V V^*)^{-1}``) the closed forms of docs/DESIGN.md section 5 are reached with no SDP.
     """
-    if sector is not None:
-        from .sector_rates import max_decay_rate_sector  # noqa: PLC0415 - no cycle
-
-        sector_degree(degree, sector)
-        return max_decay_rate_sector(gs, h, sector, rtol=rtol, max_solves=max_solves,
-                                     progress=progress, degree=degree,
-                                     degree_options=degree_options, method=method,
-                                     order=order, time_limit=time_limit)
     t0 = time.perf_counter()
     deadline = Deadline(time_limit)
     hq = to_level(h, "h")
     rtol = check_rtol(rtol)
     check_budget(max_solves)
+    if sector is not None:
+        sec = as_sector(sector)
+        sector_degree(degree, sector)
+        if sec.is_linear:
+            # the linear protocol at gamma h; CT rates times gamma
+            return at_gain_rates(max_decay_rate(
+                gs, sec.gamma1 * hq, rtol=rtol, max_solves=max_solves, progress=progress,
+                degree=degree, degree_options=degree_options, method=method, order=order,
+                time_limit=time_limit), sec, hq)
+        return rates_sprocedure(gs, hq, sec, rtol=rtol, max_solves=max_solves,
+                                progress=progress, method=method)
     dopts = _degree_options(degree, degree_options)
     if method not in ("auto", "path-complete"):
         raise ArgumentError(f"method must be 'auto' or 'path-complete' for rates, got "

@@ -5,7 +5,8 @@ Three level searches (:class:`lmicons.engine.Engine`) over the S-procedure famil
 ``rho_c`` with consensus, the DT factor ``kappa``, and the combined rate ``alpha`` of one
 ``(P, multipliers)``. Each candidate is proved by
 :func:`~lmicons.sector_certificate.verify_sector_lmis`. ``gamma1 = gamma2`` is the linear
-protocol at ``gamma h`` (today's :func:`lmicons.max_decay_rate`, CT rates times ``gamma``).
+protocol at ``gamma h`` (:func:`lmicons.max_decay_rate` translates it,
+:func:`lmicons.protocol.at_gain_rates`).
 """
 
 from __future__ import annotations
@@ -13,51 +14,36 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import replace
 from fractions import Fraction
-from typing import Any
 
 from .bounds import analytic_bounds
 from .candidates import Candidate
 from .engine import Engine, check_rtol, dt_exponent, kappa_up
 from .errors import ArgumentError
-from .exact import float_above, float_below, fraction_str, round_down, to_level
+from .exact import float_above, float_below, round_down
 from .graphs import GraphSet
+from .protocol import sector_disproof
 from .results import DecayRateResult, SearchStep, Verdict
-from .sector import as_sector, edge_forms
+from .sector import Sector, edge_forms
 from .sector_certificate import SectorCertificate
 from .sector_family import SectorFamily
 from .sector_lmi import SectorProblem, own_h, own_rates
-from .sector_search import Progress, _sector_disproof, wrap_certificate
 
-__all__ = ["max_decay_rate_sector"]
+__all__ = ["rates_sprocedure"]
+
+Progress = Callable[[SearchStep], None]
 
 
-def max_decay_rate_sector(
-    gs: GraphSet,
-    h: object,
-    sector: object,
-    *,
-    rtol: float = 1e-6,
-    max_solves: int = 40,
-    progress: Progress | None = None,
-    degree: int | str = 2,
-    degree_options: Any = None,
-    method: str = "auto",
-    order: int | None = None,
-    time_limit: float | None = None,
-) -> DecayRateResult:
-    """:func:`lmicons.max_decay_rate` for every coupling in a sector.
+def rates_sprocedure(gs: GraphSet, hq: Fraction, sec: Sector, *, rtol: float = 1e-6,
+                     max_solves: int = 40, progress: Progress | None = None,
+                     method: str = "auto") -> DecayRateResult:
+    """:func:`lmicons.max_decay_rate` for a sector with ``gamma1 < gamma2``.
 
-    A linear sector ``[gamma, gamma]`` is the linear protocol at ``gamma h``: the linear
-    search runs with ``degree``, ``degree_options``, ``method``, ``order`` and ``time_limit``,
-    rates are translated (CT times ``gamma``) and the certificates wrapped; a proper sector
-    takes ``method="auto"`` only.
-
-    Three bisections on the S-procedure LMI (CT rate with consensus, DT factor, combined rate
-    of one ``(P, multipliers)``), each candidate proved exactly. The mode-wise limits are the
-    linear protocol's at the gains that bound them: ``rho_c <= gamma1 min Re(lambda)`` (slowest
-    CT gain) and ``kappa >= max_{gamma in {gamma1, gamma2}} max |1 - gamma h lambda|^2``.
+    Three level searches on the S-procedure LMI (CT rate with consensus, DT factor, combined
+    rate of one ``(P, multipliers)``), each candidate proved exactly. The mode-wise limits are
+    the linear protocol's at the gains that bound them: ``rho_c <= gamma1 min Re(lambda)``
+    (slowest CT gain) and ``kappa >= max_{gamma in {gamma1, gamma2}} max |1 - gamma h
+    lambda|^2``.
 
     Returns
     -------
@@ -67,39 +53,17 @@ def max_decay_rate_sector(
 
     Examples
     --------
-    >>> r = max_decay_rate_sector(GraphSet.example("path-3"), "0.3", "0.5,1", rtol=1e-3)
+    >>> r = rates_sprocedure(GraphSet.example("path-3"), Fraction(3, 10), Sector("1/2", 1),
+    ...                      rtol=1e-3)
     >>> r.verdict.name, r.certificate.check().valid, 0 < r.alpha <= r.alpha_limit
     ('CERTIFIED', True, True)
     """
     t0 = time.perf_counter()
-    sec = as_sector(sector)
-    hq = to_level(h, "h")
     rtol = check_rtol(rtol)
     if isinstance(max_solves, bool) or not isinstance(max_solves, int) or max_solves < 1:
         raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
     g1, g2 = sec.gamma1, sec.gamma2
     hf = float(hq)
-    if sec.is_linear:
-        from .search import max_decay_rate  # noqa: PLC0415 - search dispatches here
-
-        g = g1
-        r = max_decay_rate(gs, g * hq, rtol=rtol, max_solves=max_solves, progress=progress,
-                           degree=degree, degree_options=degree_options, method=method,
-                           order=order, time_limit=time_limit)
-
-        def w(c: Any) -> SectorCertificate | None:
-            return wrap_certificate(c, sec, hq)
-
-        a_lim = None if r.alpha_limit is None else min(
-            float(g) * r.rho_c_limit, dt_exponent(r.kappa_limit))
-        ac = w(r.certificate)
-        return replace(r, h=hf, rho_c=r.rho_c * float(g) if r.rho_c_certificate is None else
-                       float_below(r.rho_c_certificate.rho_c * g), rho_c_limit=r.rho_c_limit
-                       * float(g), alpha=ac.alpha if ac is not None else 0.0, alpha_limit=a_lim,
-                       certificate=ac, rho_c_certificate=w(r.rho_c_certificate),
-                       kappa_certificate=w(r.kappa_certificate), sector=sec, paper_rates=None,
-                       reason=r.reason + ("" if g == 1 else f" [the linear protocol with gain "
-                                          f"{fraction_str(g)}, decided at gamma h]"))
     if method != "auto":
         raise ArgumentError(f"sector= with gamma1 < gamma2 bounds rates with the S-procedure "
                             f"only: method must be 'auto', got {method!r}")
@@ -108,7 +72,7 @@ def max_decay_rate_sector(
     kap_lim = max(b1.kappa_limit, b2.kappa_limit)
     th_lim = dt_exponent(kap_lim)
     a_lim = min(rho_lim, th_lim) if th_lim > -math.inf else None
-    dis = _sector_disproof(gs, sec, hq)
+    dis = sector_disproof(gs, sec, hq)
     if dis is not None:
         return DecayRateResult(Verdict.DISPROVED, hf, 0.0, 1.0, 0.0, rho_lim, kap_lim, a_lim,
                                None, None, None, 0, (), f"no consensus at h = {hq} for the "

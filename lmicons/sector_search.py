@@ -1,80 +1,66 @@
-"""Certify, bracket and disprove the paper's nonlinear protocol for a sector of couplings.
+"""Certify and bracket the paper's nonlinear protocol for a proper sector of couplings.
 
 The claim is the paper's (Corollary 1): consensus under arbitrary CT/DT switching *for every*
-odd coupling ``f`` in the sector ``[gamma1, gamma2]`` (absolute stability). The functions here
-are what :func:`lmicons.certify`, :func:`lmicons.max_certified_h`,
-:func:`lmicons.max_decay_rate` and :func:`lmicons.find_counterexample` dispatch to when called
-with ``sector=``:
+odd coupling ``f`` in the sector ``[gamma1, gamma2]``, ``gamma1 < gamma2`` (absolute
+stability). :func:`lmicons.certify` and :func:`lmicons.max_certified_h` called with such a
+``sector=`` build the S-procedure family here instead of the linear one (a linear sector
+``[gamma, gamma]`` is the linear protocol at ``gamma h``, :mod:`lmicons.protocol`):
 
-* **Linear sector** (``gamma1 = gamma2 = gamma``): the class is the one coupling
-  ``f(z) = gamma z``, i.e. the linear protocol at ``gamma h`` (CT time scaled by ``gamma``):
-  today's linear code answers, and its certificate is wrapped as a
-  :class:`~lmicons.sector_certificate.SectorCertificate` with the same ``P``.
 * **Disproofs.** Every ``f(z) = gamma z`` with ``gamma`` in the sector is in the class, so a
   DT mode, a rate or a switching cycle that fails for the linear protocol at gain ``gamma``
-  (its DT maps are ``I - gamma h L``, its CT flows ``expm(-gamma L tau)``) disproves the claim,
-  with today's exact checks. The worst gain for a DT mode is ``gamma2``; cycles are searched at
-  ``gamma2``.
+  disproves the claim, with today's exact checks (:func:`lmicons.protocol.sector_disproof`;
+  cycles are searched at ``gamma2`` by :func:`lmicons.find_counterexample`).
 * **Undirected sets** (every graph connected): ``min_s 2 / (gamma2 lambda_n(L_s))`` is the
   exact limit. ``V = |y|^2`` with explicit multipliers ``lambda_e`` proportional to the
   weights proves every ``h`` below it with no SDP (:func:`closed_form_certificate`), and
   ``f(z) = gamma2 z`` disproves it from there on.
-* **Otherwise** the S-procedure LMI of :mod:`lmicons.sector_lmi` is solved (bisection on the
-  level with jumps to each candidate's own level, as the feasible set is an interval); each
-  candidate is rounded to rationals and proved by
-  :func:`~lmicons.sector_certificate.verify_sector_lmis`. For directed sets the bracket is
-  ``h_lo (S-procedure certificate) <= h_fals (a diverging cycle of f = gamma2 z) <=
-  h_nec / gamma2``.
+* **Otherwise** the level search of :class:`lmicons.engine.Engine` over the S-procedure
+  family of :mod:`lmicons.sector_family` (a probe near the limit, midpoints with jumps to each
+  candidate's own level, as the feasible set is an interval); each candidate is rounded to
+  rationals and proved by :func:`~lmicons.sector_certificate.verify_sector_lmis`. For
+  directed sets the bracket is ``h_lo (S-procedure certificate) <= h_fals (a diverging cycle
+  of f = gamma2 z) <= h_nec / gamma2``.
 """
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import replace
+from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
 from .bounds import analytic_bounds, nonlinear_protocol_bound
-from .counterexample import Counterexample
-from .cycles import check_cycle, cycle_str
-from .disproof import dt_mode_disproof, h_nec_upper, rate_disproof, spanning_tree_disproof
+from .disproof import h_nec_upper, spanning_tree_disproof
 from .engine import Engine, check_rtol
 from .errors import ArgumentError
 from .exact import (
-    decimal_str,
     float_above,
     float_below,
     fraction_str,
     round_down,
     round_up,
-    to_level,
 )
+from .falsify import find_counterexample
 from .graphs import GraphSet
 from .jsonio import now
-from .linear_sector import LinearSectorCertificate
-from .quadratic import Certificate
+from .protocol import sector_disproof
 from .results import (
     CertifyResult,
-    Disproof,
-    FalsifyResult,
     MaxHResult,
     SearchStep,
     Verdict,
 )
-from .sector import Sector, as_sector, closed_form_limit, edge_forms, linear_text
-from .sector_certificate import SectorCertificate, SectorCounterexample, scale_cycle
+from .sector import Sector, closed_form_limit, edge_forms, linear_text
+from .sector_certificate import SectorCertificate
 from .sector_family import SDP_LABEL as _SDP_LABEL
 from .sector_family import h_family, rational_certificate, sdp_candidate
 from .sector_lmi import SectorProblem
 from .subspace import identity_rational
 from .verify import CheckResult
 
-__all__ = ["certify_sector", "max_certified_h_sector", "find_counterexample_sector",
-           "closed_form_certificate", "wrap_certificate", "wrap_counterexample"]
+__all__ = ["certify_sprocedure", "max_h_sprocedure", "closed_form_certificate"]
 
 Progress = Callable[[SearchStep], None]
 
@@ -84,60 +70,6 @@ _CLAIM_SOLVES = 40
 # certify()'s switching-cycle search (as for the linear protocol, lmicons.decide)
 CERTIFY_MAX_LENGTH = 32
 _CLOSED_LABEL = "closed form: V = |y|^2, lambda_e proportional to a_ij (no SDP)"
-
-
-# ---------------------------------------------------------------------------- wrapping
-def wrap_certificate(cert: Any, sector: Sector, h: Fraction
-                     ) -> SectorCertificate | LinearSectorCertificate | None:
-    """A linear certificate at ``gamma h`` as the certificate at ``h`` of the linear sector
-    ``[gamma, gamma]``: a quadratic one as a :class:`SectorCertificate` without multipliers
-    (same ``P``; CT rate times ``gamma``), any other kind as a
-    :class:`~lmicons.linear_sector.LinearSectorCertificate` around it (nothing recomputed)."""
-    if cert is None:
-        return None
-    if not isinstance(cert, Certificate):
-        return LinearSectorCertificate(sector, h, cert)
-    g = sector.gamma1
-    return SectorCertificate(cert.graph_set, sector, h, cert.rho_c * g, cert.kappa, cert.P,
-                             None, None, method=cert.method, created=cert.created)
-
-
-def wrap_counterexample(cex: Counterexample | None, sector: Sector, gain: Fraction
-                        ) -> SectorCounterexample | None:
-    """A linear counterexample at ``h'`` as the sector counterexample of the coupling
-    ``gain z`` at ``h' / gain`` (CT durations divided by ``gain``)."""
-    if cex is None:
-        return None
-    return SectorCounterexample(cex.graph_set, sector, gain, cex.h / gain,
-                                scale_cycle(cex.cycle, 1 / gain), cex.evidence)
-
-
-def _gain_disproof(dis: Disproof, gain: Fraction) -> Disproof:
-    g = fraction_str(gain)
-    what = ("the linear protocol itself" if gain == 1 else
-            f"the linear protocol with {g} L, i.e. the linear system at h' = {g} h with CT "
-            f"rates divided by {g}")
-    return replace(dis, detail=f"with the linear coupling f(z) = {linear_text(gain)} (in the "
-                   f"sector; {what}): {dis.detail}")
-
-
-def _sector_disproof(gs: GraphSet, sector: Sector, h: Fraction, rho_c: Fraction = Fraction(0),
-                     kappa: Fraction = Fraction(1)) -> Disproof | None:
-    """A disproof by a linear coupling in the sector (exact), or None."""
-    dis = spanning_tree_disproof(gs)
-    if dis is not None:
-        return dis
-    g1, g2 = sector.gamma1, sector.gamma2
-    dis = dt_mode_disproof(gs, g2 * h)
-    if dis is not None:
-        return _gain_disproof(dis, g2)
-    if rho_c > 0 or kappa < 1:
-        # slowest CT decay with the smallest gain; the DT factor is worst at an end
-        for g, r in ((g1, rho_c / g1), (g2, Fraction(0))):
-            dis = rate_disproof(gs, g * h, r, kappa)
-            if dis is not None:
-                return _gain_disproof(dis, g)
-    return None
 
 
 # ---------------------------------------------------------------------------- closed form
@@ -198,36 +130,14 @@ def closed_form_certificate(gs: GraphSet, sector: Sector, h: Fraction) -> Sector
 
 
 # ---------------------------------------------------------------------------- certify
-def certify_sector(
-    gs: GraphSet,
-    h: object,
-    sector: object,
-    *,
-    rho_c: object = 0,
-    kappa: object = 1,
-    use_sdp: bool = True,
-    falsify: bool = True,
-    falsify_max_length: int | None = None,
-    degree: int | str = "auto",
-    method: str = "auto",
-    order: int | None = None,
-    time_limit: float | None = None,
-) -> CertifyResult:
-    """:func:`lmicons.certify` for every coupling in a sector (see the module docstring).
-
-    Parameters
-    ----------
-    gs : GraphSet
-    h : rational-like
-    sector : Sector, pair or "G1,G2"
-    rho_c, kappa : rational-like
-        Rates claimed for ``V`` (CT ``dV/dt <= -2 rho_c V``, DT ``V+ <= kappa V``).
-    use_sdp, falsify, falsify_max_length
-        As in :func:`lmicons.certify` (cycles are searched for ``f(z) = gamma2 z``).
-    degree, method, order, time_limit
-        For a linear sector, passed to the linear :func:`lmicons.certify` (the whole ladder);
-        otherwise the S-procedure certificate is quadratic (``degree`` 2 or "auto",
-        ``method`` "auto" or "cqlf"; ``time_limit`` is not used).
+def certify_sprocedure(gs: GraphSet, hq: Fraction, sec: Sector, rq: Fraction, kq: Fraction,
+                       *, use_sdp: bool = True, falsify: bool = True,
+                       falsify_max_length: int | None = None, method: str = "auto"
+                       ) -> CertifyResult:
+    """:func:`lmicons.certify` for a sector with ``gamma1 < gamma2`` (see the module
+    docstring): disproofs by the linear couplings in the sector, the undirected closed form,
+    one S-procedure solve at the claim, the S-procedure level search aimed at it, and the
+    cycle search for ``f(z) = gamma2 z``.
 
     Returns
     -------
@@ -238,35 +148,12 @@ def certify_sector(
 
     Examples
     --------
-    >>> gs = GraphSet.example("paper-example-2")
-    >>> certify_sector(gs, "0.4", "0.5,1").verdict.name, certify_sector(gs, "0.42", "0.5,1"
-    ...     ).verdict.name
-    ('CERTIFIED', 'DISPROVED')
+    >>> gs, sec = GraphSet.example("paper-example-2"), Sector("1/2", 1)
+    >>> [certify_sprocedure(gs, Fraction(h), sec, Fraction(0), Fraction(1)).verdict.name
+    ...  for h in ("0.4", "0.42")]
+    ['CERTIFIED', 'DISPROVED']
     """
     t0 = time.perf_counter()
-    sec = as_sector(sector)
-    hq = to_level(h, "h")
-    rq = to_level(rho_c, "rho_c", positive=False)
-    kq = to_level(kappa, "kappa")
-    if not kq <= 1:
-        raise ArgumentError(f"kappa must be in (0, 1], got {kappa!r}")
-    if sec.is_linear:
-        from .decide import certify  # noqa: PLC0415 - decide dispatches here
-
-        g = sec.gamma1
-        # the linear protocol at gamma h, with its whole ladder; its proofs are wrapped
-        r = certify(gs, g * hq, rho_c=rq / g, kappa=kq, use_sdp=use_sdp, falsify=falsify,
-                    falsify_max_length=falsify_max_length, degree=degree, method=method,
-                    order=order, time_limit=time_limit)
-        note = ("" if g == 1 else f" [the linear protocol with gain {fraction_str(g)}: decided "
-                f"as the linear system at gamma h = {fraction_str(g * hq)}]")
-        return replace(r, h=float(hq), rho_c=float(rq), h_exact=hq, rho_c_exact=rq,
-                       reason=r.reason + note, certificate=wrap_certificate(r.certificate, sec, hq),
-                       counterexample=wrap_counterexample(r.counterexample, sec, g),
-                       disproof=None if r.disproof is None
-                       else r.disproof if g == 1 else _gain_disproof(r.disproof, g),
-                       sector=sec, seconds=time.perf_counter() - t0)
-
     if method not in ("auto", "cqlf"):
         raise ArgumentError(f"sector= with gamma1 < gamma2 certifies with the S-procedure "
                             f"(a quadratic V) only: method must be 'auto' or 'cqlf', got "
@@ -277,7 +164,7 @@ def certify_sector(
                              seconds=time.perf_counter() - t0, graph_set=gs.name, sector=sec,
                              **kw)
 
-    dis = _sector_disproof(gs, sec, hq, rq, kq)
+    dis = sector_disproof(gs, sec, hq, rq, kq)
     if dis is not None:
         return result(Verdict.DISPROVED, str(dis), disproof=dis)
     if gs.undirected and rq == 0 and kq == 1:
@@ -329,7 +216,7 @@ def certify_sector(
                      f"({dprob.solves} solves)")
     if falsify:
         length = falsify_max_length or CERTIFY_MAX_LENGTH
-        f = find_counterexample_sector(gs, hq, sec, max_length=length)
+        f = find_counterexample(gs, hq, sector=sec, max_length=length)
         if f.counterexample is not None:
             return result(Verdict.DISPROVED, f"{notes[0]}; and consensus fails: {f.reason}",
                           counterexample=f.counterexample, method=_SDP_LABEL,
@@ -341,97 +228,33 @@ def certify_sector(
                   "quadratic V is only sufficient", method=_SDP_LABEL, sdp_solves=solves)
 
 
-def max_certified_h_sector(
-    gs: GraphSet,
-    sector: object,
-    *,
-    rtol: float = 1e-6,
-    max_solves: int = 40,
-    progress: Progress | None = None,
-    falsify: bool = True,
-    falsify_options: Mapping[str, Any] | None = None,
-    degree: int | str = "auto",
-    degree_options: Mapping[str, Any] | None = None,
-    solver: str = "auto",
-    method: str = "auto",
-    order: int | None = None,
-    time_limit: float | None = None,
-) -> MaxHResult:
-    """:func:`lmicons.max_certified_h` for every coupling in a sector.
-
-    A linear sector ``[gamma, gamma]`` is the linear protocol at ``gamma h``: the linear
-    search runs with ``degree``, ``degree_options``, ``solver``, ``method``, ``order`` and
-    ``time_limit`` (the whole ladder) and
-    every level is divided by ``gamma``; otherwise the S-procedure certificate is quadratic.
+def max_h_sprocedure(gs: GraphSet, sec: Sector, *, rtol: float = 1e-6, max_solves: int = 40,
+                     progress: Progress | None = None, method: str = "auto"
+                     ) -> tuple[MaxHResult, Fraction]:
+    """:func:`lmicons.max_certified_h` for a sector with ``gamma1 < gamma2``, before the
+    counterexample search: the undirected closed form, or the S-procedure level search.
 
     Returns
     -------
-    MaxHResult
+    (MaxHResult, Fraction)
         ``h_lo`` with its :class:`~lmicons.sector_certificate.SectorCertificate` (every
         ``h in (0, h_lo]``), ``h_hi`` (the S-procedure's limit as the solver sees it, or
-        ``h_nec / gamma2``), ``h_fals`` with a
-        :class:`~lmicons.sector_certificate.SectorCounterexample`, ``h_nec`` = the linear
-        ``h_nec / gamma2`` (necessary: ``f = gamma2 z``) and, for undirected sets, Corollary
-        1's bound as ``paper_bound``.
+        ``h_nec / gamma2``), ``h_nec`` = the linear ``h_nec / gamma2`` (necessary:
+        ``f = gamma2 z``) and, for undirected sets, Corollary 1's bound as ``paper_bound``;
+        and the proved linear bound of ``h_nec`` (where a single DT mode of the linear
+        protocol fails), the top of the counterexample search at gain ``gamma2``.
 
     Examples
     --------
-    >>> r = max_certified_h_sector(GraphSet.example("paper-example-2"), "0.5,1")
+    >>> r, _ = max_h_sprocedure(GraphSet.example("paper-example-2"), Sector("1/2", 1))
     >>> round(r.h_lo, 5), round(r.paper_bound, 4), r.sdp_solves, r.certificate.check().valid
     (0.41549, 0.2077, 0, True)
     """
     t0 = time.perf_counter()
-    sec = as_sector(sector)
     rtol = check_rtol(rtol)
     if isinstance(max_solves, bool) or not isinstance(max_solves, int) or max_solves < 1:
         raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
-    if falsify_options is not None and not isinstance(falsify_options, Mapping):
-        raise ArgumentError(f"falsify_options must be a mapping, got "
-                            f"{type(falsify_options).__name__}")
-    for key in ("max_length", "max_searches", "max_level", "max_checks"):
-        v = (falsify_options or {}).get(key)
-        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
-            raise ArgumentError(f"falsify_options[{key!r}] must be an integer >= 1, got {v!r}")
-    opts = dict(falsify_options or {})
     g1, g2 = sec.gamma1, sec.gamma2
-    if sec.is_linear:
-        from .search import max_certified_h  # noqa: PLC0415 - search dispatches here
-
-        r = max_certified_h(gs, rtol=rtol, max_solves=max_solves, progress=progress,
-                            falsify=falsify, falsify_options=falsify_options, degree=degree,
-                            degree_options=degree_options, solver=solver, method=method,
-                            order=order, time_limit=time_limit)
-        g = g1
-        if g == 1:
-            return replace(r, sector=sec, certificate=wrap_certificate(r.certificate, sec,
-                                                                       r.certificate.h)
-                           if r.certificate is not None else None,
-                           counterexample=wrap_counterexample(r.counterexample, sec, g))
-        cert = r.certificate
-
-        def sc(x: float | None, up: bool) -> float | None:
-            if x is None or not math.isfinite(x):
-                return x
-            q = Fraction(x) / g
-            return float_above(q) if up else float_below(q)
-
-        return replace(
-            r, sector=sec, h_lo=float_below(cert.h / g) if cert is not None else 0.0,
-            h_hi=sc(r.h_hi, True), h_hi_proved=sc(r.h_hi_proved, True), h_nec=r.h_nec / float(g),
-            # from the exact counterexample (as the linear h_fals is): rounding the linear
-            # float again would not be float_above of the file's h
-            h_fals=float_above(r.counterexample.h / g) if r.counterexample is not None
-            else sc(r.h_fals, True),
-            paper_bound=None if r.paper_bound is None else r.paper_bound / float(g),
-            paper_theorem=None if r.paper_bound is None else "Corollary 1",
-            certificate=None if cert is None else wrap_certificate(cert, sec, cert.h / g),
-            counterexample=wrap_counterexample(r.counterexample, sec, g),
-            ladder=tuple(replace(st, h_lo=sc(st.h_lo, False), h_hi=sc(st.h_hi, True),
-                                 h_hi_proved=sc(st.h_hi_proved, True)) for st in r.ladder),
-            reason=r.reason + f" [the linear protocol with gain {fraction_str(g)}: every h "
-            f"above is the linear system's divided by {fraction_str(g)}; the trace is the "
-            f"linear search's]")
-
     if method not in ("auto", "cqlf"):
         raise ArgumentError(f"sector= with gamma1 < gamma2 certifies with the S-procedure "
                             f"(a quadratic V) only: method must be 'auto' or 'cqlf', got "
@@ -444,7 +267,7 @@ def max_certified_h_sector(
     if nod is not None:
         return MaxHResult(Verdict.DISPROVED, 0.0, 0.0, "none", 0.0, cor1, theorem, 0, None, (),
                           f"no h > 0 works: {nod}", rtol, time.perf_counter() - t0,
-                          graph_set=gs.name, disproof=nod, sector=sec)
+                          graph_set=gs.name, disproof=nod, sector=sec), Fraction(0)
     nec_lin = h_nec_upper(gs, b.h_nec_graph)          # proved: DT mode fails at gain g2
     nec_up = float_above(Fraction(nec_lin) / g2)
     h_nec = b.h_nec / float(g2)
@@ -510,107 +333,4 @@ def max_certified_h_sector(
                        f"{solves} solves")
         r = MaxHResult(Verdict.CERTIFIED, h_lo, hi, basis, h_nec, cor1, theorem, solves, cert,
                        tuple(steps), reason, rtol, seconds, **common)
-    if not falsify:
-        return r
-    return _with_falsification(gs, sec, r, t0, opts, Fraction(nec_lin))
-
-
-def _with_falsification(gs: GraphSet, sec: Sector, r: MaxHResult, t0: float,
-                        options: dict[str, Any], nec_lin: Fraction) -> MaxHResult:
-    """``h_fals``: the smallest ``h`` at which ``f(z) = gamma2 z`` has a checked diverging
-    cycle (the linear search at ``gamma2 h``; ``nec_lin`` is the proved linear ``h_nec``
-    bound, where a single DT mode fails)."""
-    from .falsify import smallest_falsified_h  # noqa: PLC0415 - keeps the import graph flat
-
-    t1 = time.perf_counter()
-    g2 = sec.gamma2
-    if not nec_lin > 0:
-        return r
-    lo = g2 * r.certificate.h if r.certificate is not None else nec_lin * Fraction(1, 10**6)
-    if lo >= nec_lin:
-        lo = nec_lin * (1 - Fraction(1, 10**12))
-    options.setdefault("max_length", 16)
-    if "norm" not in options and r.certificate is not None:
-        options["norm"] = r.certificate.P_orthonormal()
-    if gs.undirected:  # the closed form is the limit: one single-mode check settles h_fals
-        cex, runs = None, []
-        for g in gs.graph_names:
-            c = check_cycle(gs, nec_lin, [("DT", g)])
-            if c.valid:
-                cex = Counterexample(gs, nec_lin, (("DT", g),), c)
-                break
-    else:
-        cex, runs = smallest_falsified_h(gs, lo, nec_lin, **options)
-    secs = time.perf_counter() - t1
-    products = sum(x.products for x in runs)
-    if cex is None:
-        return replace(r, reason=r.reason + f"; no counterexample found below h_nec / gamma2 "
-                       f"({len(runs)} searches)", falsify_searches=len(runs),
-                       falsify_products=products, falsify_seconds=secs,
-                       seconds=time.perf_counter() - t0)
-    scex = wrap_counterexample(cex, sec, g2)
-    assert scex is not None
-    h_fals = float_above(scex.h)
-    gap = (h_fals - r.h_lo) / h_fals
-    lo_text = decimal_str(r.certificate.h if r.certificate is not None else r.h_lo, up=False)
-    note = (f"; h_fals = {decimal_str(scex.h, up=True)}: with f(z) = {linear_text(g2)} the "
-            f"cycle {cycle_str(scex.cycle)} does not converge there "
-            f"({cex.evidence.method}), so the true limit for the sector lies in "
-            f"[{lo_text}, {decimal_str(scex.h, up=True)}] (relative width {gap:.1e})")
-    return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=scex,
-                   falsify_searches=len(runs), falsify_products=products,
-                   falsify_seconds=secs, seconds=time.perf_counter() - t0)
-
-
-# ---------------------------------------------------------------------------- falsify
-def find_counterexample_sector(
-    gs: GraphSet,
-    h: object,
-    sector: object,
-    *,
-    taus: Sequence[object] | None = None,
-    **options: Any,
-) -> FalsifyResult:
-    """:func:`lmicons.find_counterexample` for a sector: the search for the coupling
-    ``f(z) = gamma2 z`` (the linear search at ``gamma2 h``, CT durations ``gamma2 tau``).
-
-    Parameters
-    ----------
-    gs : GraphSet
-    h : rational-like
-    sector : Sector, pair or "G1,G2"
-    taus : sequence, optional
-        CT durations of the nonlinear protocol (default ``h/2`` and ``2h``).
-    **options
-        ``max_length``, ``modes``, ``norm``, ``max_level``, ``max_checks`` as in
-        :func:`lmicons.find_counterexample`.
-
-    Returns
-    -------
-    FalsifyResult
-        In the nonlinear protocol's terms (``h``, cycles and durations), with ``sector`` set
-        and a :class:`~lmicons.sector_certificate.SectorCounterexample`.
-
-    Examples
-    --------
-    >>> r = find_counterexample_sector(GraphSet.example("path-3"), "0.7", "0.5,1")
-    >>> r.verdict.name, r.counterexample.gain
-    ('DISPROVED', Fraction(1, 1))
-    """
-    from .falsify import find_counterexample  # noqa: PLC0415 - falsify dispatches here
-
-    sec = as_sector(sector)
-    hq = to_level(h, "h")
-    g = sec.gamma2
-    lin_taus = None if taus is None else [g * to_level(t, f"taus[{i}]")
-                                          for i, t in enumerate(taus)]
-    r = find_counterexample(gs, g * hq, taus=lin_taus, **options)
-
-    def sc(c: tuple | None) -> tuple | None:
-        return None if c is None else scale_cycle(c, 1 / g)
-
-    prefix = f"with f(z) = {linear_text(g)} (in the sector {sec}): "
-    return replace(r, h=float(hq), h_exact=hq, taus=tuple(t / g for t in r.taus),
-                   cycle=sc(r.cycle), best_cycle=sc(r.best_cycle) or (), candidate=sc(r.candidate),
-                   counterexample=wrap_counterexample(r.counterexample, sec, g),
-                   reason=prefix + r.reason, sector=sec)
+    return r, Fraction(nec_lin)

@@ -357,9 +357,9 @@ def test_linear_sector_wrapper_rejects_a_proof_that_is_not_linear(tmp_path):
 def _fast_wrappers():
     """Linear-sector wrappers (gain 2) around a stochastic certificate of the chain-and-ring
     set and the hand-built polytope certificate of path-3 (I - Lrat/2 maps e_1, e_2, e_1 + e_2
-    into absco / 2), through sector_search.wrap_certificate."""
+    into absco / 2), through protocol.wrap_certificate."""
     from lmicons.polytope import PolytopeCertificate
-    from lmicons.sector_search import wrap_certificate
+    from lmicons.protocol import wrap_certificate
 
     F = Fraction
     n = 6
