@@ -196,6 +196,8 @@ def max_certified_h(
     sec = None if sector is None else as_sector(sector)
     if sec is not None:
         sector_degree(degree, sector)
+        if max_solves < 1:
+            raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
         if sec.is_linear:
             # the linear protocol at gamma h, its whole ladder; every level divided by gamma
             return at_gain_max_h(max_certified_h(
@@ -523,6 +525,8 @@ def max_decay_rate(
     if sector is not None:
         sec = as_sector(sector)
         sector_degree(degree, sector)
+        if max_solves < 1:
+            raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
         if sec.is_linear:
             # the linear protocol at gamma h; CT rates times gamma
             return at_gain_rates(max_decay_rate(
