@@ -19,8 +19,8 @@ is
 
 from __future__ import annotations
 
-import math
 import time
+from dataclasses import replace
 from fractions import Fraction
 from typing import Any
 
@@ -28,9 +28,10 @@ import numpy as np
 
 from .bestcycle import best_cycle
 from .bounds import analytic_bounds
-from .candidates import Candidate, cheap_candidates, commuting_levels, own_h, own_rates
+from .candidates import Candidate, cheap_candidates, commuting_levels
+from .cqlf import ClaimFamily, HFamily
 from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
-from .engine import Engine, Family, HFamily
+from .engine import Engine, Family
 from .errors import ArgumentError
 from .exact import fraction_str, to_level
 from .falsify import find_counterexample
@@ -42,8 +43,11 @@ from .ladder import LADDER_SOLVES, POLYTOPE_BUDGET, RUNG_SOLVES, plan_ladder
 from .lmi import block_margins
 from .pcsearch import certify_path_complete
 from .polysearch import certify_at_degree, degree_plan, sector_degree
+from .protocol import at_gain_certify
 from .quadratic import Certificate
 from .results import CertifyResult, Verdict
+from .sector import as_sector
+from .sector_search import certify_sprocedure
 from .stochastic import stochastic_certificate
 from .subspace import orthonormal_reduced
 from .verify import CheckResult, verify_lmis
@@ -59,39 +63,6 @@ _CLAIM_SOLVES = 40     # max_certified_h's default budget: the same search, stop
 _AIM = 2e-6
 # the consensus search runs with max_certified_h's default tolerance (the same trajectory)
 _SEARCH_RTOL = 1e-6
-
-
-class _ClaimFamily(Family):
-    """The claim ``(h, rho_c, kappa)`` as a level: ``theta = 1`` is the claim, ``theta`` scales
-    it (``rho = theta rho_c``, ``kappa^theta``) at fixed ``h``. A ``P``'s own level is the
-    largest ``theta`` it certifies."""
-
-    name = "claim"
-    limit_basis = "claim"
-
-    def __init__(self, *args, h: float, rho: float, kappa: float, **kw) -> None:
-        super().__init__(*args, **kw)
-        self.h, self.rho, self.kappa = h, rho, kappa
-
-    def value(self, P: np.ndarray) -> float:
-        if not own_h(P, self.lbars) > self.h:
-            return -math.inf
-        rho_P, kap_P = own_rates(P, self.lbars, self.h)
-        out = math.inf
-        if self.rho > 0:
-            out = min(out, rho_P / self.rho)
-        if self.kappa < 1:
-            out = min(out, math.log(kap_P) / math.log(self.kappa) if 0 < kap_P < 1
-                      else (math.inf if kap_P <= 0 else -math.inf))
-        return out
-
-    def levels(self, theta: float) -> dict[str, float]:
-        return {"h": self.h, "rho": theta * self.rho, "kappa": self.kappa ** theta}
-
-    def dlevels(self, theta: float) -> dict[str, float]:
-        return {"rho": self.rho,
-                "c": self.kappa ** theta * math.log(self.kappa) / self.h if self.kappa < 1
-                else 0.0}
 
 
 def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: bool,
@@ -149,7 +120,7 @@ def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: 
         for cand in cheap_candidates(gs, h=commuting_levels(limit, _SEARCH_RTOL)):
             eng.add(cand)
     else:
-        fam = _ClaimFamily(gs, lbars, lambda: problem, limit=1 + _AIM, base=0.0, h=hf, rho=rf,
+        fam = ClaimFamily(gs, lbars, lambda: problem, limit=1 + _AIM, base=0.0, h=hf, rho=rf,
                            kappa=kf)
         target = 1.0
         eng = Engine(fam, _AIM / 2, _CLAIM_SOLVES, [], None, deadline=deadline)
@@ -247,7 +218,7 @@ def certify(
     sector : Sector, pair or "G1,G2", optional
         Certify the paper's nonlinear protocol ``u_i = sum_j a_ij f(x_j - x_i)`` (DT:
         ``h`` times it) for *every* odd coupling ``f`` in the sector ``[gamma1, gamma2]``
-        (:func:`lmicons.sector_search.certify_sector`): the certificate is then a
+        (:func:`lmicons.sector_search.certify_sprocedure`): the certificate is then a
         :class:`~lmicons.sector_certificate.SectorCertificate`.
     method : {"auto", "cqlf", "sos", "path-complete", "polytope"}
         The rungs tried after the quadratic certificate and the cycle search, as in
@@ -305,14 +276,6 @@ def certify(
         from .dwelldecide import certify_dwell  # noqa: PLC0415 - no cycle
 
         return certify_dwell(gs, h, dwell, falsify=falsify, max_solves=16 if use_sdp else 0)
-    if sector is not None:
-        from .sector_search import certify_sector  # noqa: PLC0415 - optional path, no cycle
-
-        sector_degree(degree, sector)
-        return certify_sector(gs, h, sector, rho_c=rho_c, kappa=kappa, use_sdp=use_sdp,
-                              falsify=falsify, falsify_max_length=falsify_max_length,
-                              degree=degree, method=method, order=order,
-                              time_limit=time_limit)
     t0 = time.perf_counter()
     deadline = Deadline(time_limit)
     hq = to_level(h, "h")
@@ -320,6 +283,19 @@ def certify(
     kq = to_level(kappa, "kappa")
     if not kq <= 1:
         raise ArgumentError(f"kappa must be in (0, 1], got {kappa!r}")
+    if sector is not None:
+        sec = as_sector(sector)
+        sector_degree(degree, sector)
+        if sec.is_linear:
+            # the linear protocol at gamma h, with its whole ladder; its proofs are wrapped
+            g = sec.gamma1
+            r = certify(gs, g * hq, rho_c=rq / g, kappa=kq, use_sdp=use_sdp, falsify=falsify,
+                        falsify_max_length=falsify_max_length, degree=degree, method=method,
+                        order=order, time_limit=time_limit)
+            return replace(at_gain_certify(r, sec, hq, rq), seconds=time.perf_counter() - t0)
+        # the S-procedure family; counterexamples may use the gain gamma2
+        return certify_sprocedure(gs, hq, sec, rq, kq, use_sdp=use_sdp, falsify=falsify,
+                                  falsify_max_length=falsify_max_length, method=method)
     dmax, auto = degree_plan(degree)
     if falsify_max_length is not None and (isinstance(falsify_max_length, bool) or not
                                            isinstance(falsify_max_length, int)
