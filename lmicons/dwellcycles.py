@@ -28,7 +28,7 @@ import numpy as np
 import scipy.linalg
 
 from .cycles import CycleCheck, check_cycle, cycle_str, parse_cycle, step_to_list
-from .dwellmodel import Dwell, as_dwell, cycle_dwell_violation, schedule_dwell_violation
+from .dwellmodel import Dwell, as_dwell, cycle_dwell_violation
 from .errors import ArgumentError, CertificateError, GraphSetError
 from .exact import fraction_str, round_up, to_level
 from .graphs import GraphSet
@@ -40,7 +40,7 @@ from .subspace import orthonormal_reduced
 from .work import pinned
 
 __all__ = ["DWELL_COUNTEREXAMPLE_FORMAT", "DwellCounterexample", "DwellFalsifyResult",
-           "dwell_letters", "find_counterexample_dwell", "simulate_dwell",
+           "dwell_letters", "find_counterexample_dwell",
            "smallest_falsified_h_dwell", "MAX_RUN_LETTERS"]
 
 DWELL_COUNTEREXAMPLE_FORMAT = "lmicons-dwell-counterexample/1"
@@ -513,61 +513,3 @@ def find_counterexample_dwell(gs: GraphSet, h: object, dwell: Any, *, max_length
     return DwellFalsifyResult(Verdict.INCONCLUSIVE, d, float(hq), hq, None, None, last, best,
                               s.products, s.searched_runs, s.exhaustive, why,
                               time.perf_counter() - t0, gs.name)
-
-
-# ---------------------------------------------------------------------------- simulation
-def simulate_dwell(gs: GraphSet, h: object, schedule: Any, x0: Any = None, *,
-                   dwell: Any, **options: Any) -> Any:
-    """:func:`lmicons.simulate` along a schedule that respects the dwell times.
-
-    ``schedule`` is checked (every run but the last must respect the model); an integer is a
-    seed: a random dwell-respecting schedule (:meth:`lmicons.Schedule.random` with DT draws
-    of ``K .. 2K`` steps and CT durations ``>= tau``, consecutive draws of one mode merged).
-
-    Raises
-    ------
-    ArgumentError
-        A schedule that breaks the dwell times (naming the run).
-
-    Examples
-    --------
-    >>> gs = GraphSet.example("directed-switching-pair")
-    >>> r = simulate_dwell(gs, "0.79", 3, dwell=2)
-    >>> bool(r.disagreement[-1] < r.disagreement[0])
-    True
-    """
-    from .schedule import Schedule, Segment  # noqa: PLC0415
-    from .simulate import simulate  # noqa: PLC0415 - simulate dispatches here
-
-    d = as_dwell(dwell)
-    if isinstance(schedule, int) and not isinstance(schedule, bool):
-        base = Schedule.random(gs, schedule, segments=options.pop("segments", 30),
-                               p_dt=options.pop("p_dt", 0.5 if d.ct else 1.0),
-                               max_dt_steps=2 * d.K,
-                               dwell=(float(max(d.tau, Fraction(1, 20))),
-                                      float(max(d.tau, Fraction(1, 20))) + 1.0))
-        steps = list(base)     # stretch every DT run to K steps, every CT run to tau
-        out: list[Any] = []
-        i = 0
-        while i < len(steps):
-            j = i
-            while j < len(steps) and (steps[j].kind, steps[j].graph) == (steps[i].kind,
-                                                                       steps[i].graph):
-                j += 1
-            run = steps[i:j]
-            if run[0].kind == "DT":
-                out.extend([run[0]] * max(len(run), d.K))
-            else:
-                tot = sum((s.duration for s in run), Fraction(0))
-                out.append(Segment("CT", run[0].graph, max(tot, d.tau)))
-            i = j
-        schedule = Schedule(tuple(out), description=base.description +
-                            f"; stretched to the dwell times ({d})")
-    sched = schedule if isinstance(schedule, Schedule) else Schedule.from_list(schedule)
-    sched.validate(gs)
-    steps_t = [("DT", s.graph) if s.kind == "DT" else ("CT", s.graph, s.duration)
-               for s in sched]
-    why = schedule_dwell_violation(steps_t, d)
-    if why:
-        raise ArgumentError(f"the schedule breaks the dwell times ({d}): {why}")
-    return simulate(gs, h, sched, x0, **options)

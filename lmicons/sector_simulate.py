@@ -32,7 +32,7 @@ from .graphs import GraphSet
 from .schedule import Schedule, _positive
 from .sector import Coupling, Sector, as_sector
 from .sector_certificate import SectorCertificate
-from .simulate import (
+from .trajectory import (
     MAX_SAMPLES,
     SimulationResult,
     _ct_count,

@@ -26,7 +26,8 @@ SECTIONS: dict[str, tuple[str, ...]] = {
         "lmicons.counterexample", "lmicons.verify", "lmicons.cycles",
     ),
     "The nonlinear protocol": ("lmicons.sector", "lmicons.sector_certificate"),
-    "Simulation and figures": ("lmicons.simulate", "lmicons.schedule", "lmicons.plot"),
+    "Simulation and figures": ("lmicons.simulate", "lmicons.trajectory", "lmicons.schedule",
+                               "lmicons.plot"),
     "The paper's bounds": ("lmicons.bounds",),
     "Errors and warnings": ("lmicons.errors",),
 }
