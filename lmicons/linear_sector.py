@@ -28,12 +28,13 @@ from .errors import CertificateError
 from .exact import fraction_str
 from .graphs import GraphSet
 from .jsonio import VERSION, JSONFile, exact_rational
-from .pathcomplete import PathCompleteCertificate
-from .polynomial import PolynomialCertificate
-from .polytope import PolytopeCertificate
-from .quadratic import Certificate, RatedProof
+from .pathcomplete import PATHCOMPLETE_FORMAT, PathCompleteCertificate
+from .polynomial import POLYNOMIAL_FORMAT, PolynomialCertificate
+from .polytope import POLYTOPE_FORMAT, PolytopeCertificate
+from .quadratic import FORMAT, Certificate, RatedProof
 from .sector import Sector
-from .stochastic import StochasticCertificate
+from .sector_certificate import _sector
+from .stochastic import STOCHASTIC_FORMAT, StochasticCertificate
 from .verify import CheckResult
 
 __all__ = ["LINEAR_KINDS", "LINEAR_SECTOR_FORMAT", "LinearSectorCertificate"]
@@ -46,6 +47,14 @@ LINEAR_SECTOR_FORMAT = "lmicons-linear-sector-certificate/1"
 #: valid certificate of [1/4, 1/2] at h says nothing about f(z) = z at h), nor a wrapper.
 LINEAR_KINDS: tuple[type, ...] = (Certificate, PolynomialCertificate, PolytopeCertificate,
                                   StochasticCertificate, PathCompleteCertificate)
+
+# the file formats of LINEAR_KINDS (the registry of lmicons.certificate holds these and more;
+# it imports this module, so the wrapper keeps its own short table)
+_LINEAR_FORMATS: dict[str, type] = {
+    FORMAT: Certificate, POLYNOMIAL_FORMAT: PolynomialCertificate,
+    POLYTOPE_FORMAT: PolytopeCertificate, STOCHASTIC_FORMAT: StochasticCertificate,
+    PATHCOMPLETE_FORMAT: PathCompleteCertificate,
+}
 
 
 @dataclass(frozen=True)
@@ -68,8 +77,9 @@ class LinearSectorCertificate(JSONFile, RatedProof):
     >>> import lmicons
     >>> pair = lmicons.GraphSet.example("directed-switching-pair")
     >>> r = lmicons.certify(pair, "0.395", sector=(2, 2))      # the linear system at h = 0.79
-    >>> type(r.certificate).__name__, r.certificate.linear.degree, r.certificate.check().valid
-    ('LinearSectorCertificate', 4, True)
+    >>> c = r.certificate               # the ladder's rung above the CQLF: an invariant polytope
+    >>> type(c).__name__, type(c.linear).__name__, c.check().valid
+    ('LinearSectorCertificate', 'PolytopeCertificate', True)
     """
 
     sector: Sector
@@ -152,9 +162,6 @@ class LinearSectorCertificate(JSONFile, RatedProof):
     def from_dict(cls, data: dict[str, Any], source: str = "linear sector certificate"
                   ) -> LinearSectorCertificate:
         """Read the wrapper and the certificate it wraps (whose own reader checks its form)."""
-        from .certificate import KINDS  # noqa: PLC0415 - the registry imports this module
-        from .sector_certificate import _sector  # noqa: PLC0415
-
         if not isinstance(data, dict):
             raise CertificateError(f"{source}: not a JSON object")
         missing = [k for k in ("sector", "h", "linear") if k not in data]
@@ -162,7 +169,7 @@ class LinearSectorCertificate(JSONFile, RatedProof):
             raise CertificateError(f"{source}: missing key(s) {', '.join(missing)}")
         inner = data["linear"]
         fmt = inner.get("format") if isinstance(inner, dict) else None
-        kind = KINDS.get(fmt) if isinstance(fmt, str) else None
+        kind = _LINEAR_FORMATS.get(fmt) if isinstance(fmt, str) else None
         if kind not in LINEAR_KINDS:
             raise CertificateError(f"{source}: 'linear' must be a certificate of the linear "
                                    f"protocol (quadratic, polynomial, polytope or stochastic), "

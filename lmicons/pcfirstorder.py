@@ -27,7 +27,7 @@ from threadpoolctl import threadpool_limits
 
 from .firstorder import FirstOrderCQLF, _block, _Smoother, default_budget
 from .lmi import SolveOutcome, _sym
-from .pclmi import _normalized, normalizers
+from .pcterms import _normalized, normalizers
 
 __all__ = ["FirstOrderPathComplete", "default_pc_budget"]
 
