@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 from typing import Any, TextIO
 
+from .cliutil import EXIT, _emit, _graphs, _Progress, _save
 from .dwellmodel import as_dwell
 from .errors import ArgumentError
 
@@ -35,7 +36,6 @@ def cmd_max_h_dwell(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     ``dwell=`` (the other ``max-h`` options that apply: ``--rtol``, ``--max-solves``,
     ``--no-falsify``, ``--max-length``, ``--save``, ``--save-counterexample``, ``--trace``,
     ``--quiet``, ``--json``)."""
-    from .cli import EXIT, _emit, _graphs, _Progress, _save  # noqa: PLC0415 - no cycle
     from .search import max_certified_h  # noqa: PLC0415
 
     dwell = as_dwell(args.dwell, source="--dwell")
@@ -60,7 +60,6 @@ def cmd_max_h_dwell(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def cmd_dwell(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``lmicons dwell GRAPHS``: the dwell table, or with ``--h`` the smallest dwell."""
-    from .cli import _emit, _graphs  # noqa: PLC0415 - no cycle
     from .dwelldecide import dwell_table, min_dwell  # noqa: PLC0415
 
     gs = _graphs(args.graphs)
