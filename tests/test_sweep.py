@@ -1,7 +1,7 @@
 """lmicons sweep: a study on a Dask LocalCluster of 2 worker processes, faults and resume.
 
 One module-scoped cluster (2 worker processes, loopback only, no dashboard) carries the
-test hooks of lmicons.sweep.TEST_HOOK in its workers' environment: the first task kills its
+test hooks of lmicons.sweep_worker.TEST_HOOK in its workers' environment: the first task kills its
 worker process once (the scheduler must run it again), one graph set's task raises, and every
 task start is traced to a file, so the tests can count what was computed.
 """
@@ -27,8 +27,10 @@ import lmicons
 from lmicons import GraphSet, SweepError, random_graph_set, read_table, run_sweep
 from lmicons.cli import main
 from lmicons.exact import float_below, fraction_str
-from lmicons.sweep import COLUMNS, TEST_HOOK, _rebuild, _record, _RowLog, verify_sweep
+from lmicons.sweep import _record
+from lmicons.sweep_table import COLUMNS, _RowLog, verify_sweep
 from lmicons.sweep_verify import FILE_COLUMNS, SHA_COLUMNS
+from lmicons.sweep_worker import TEST_HOOK, _rebuild
 
 distributed = pytest.importorskip("distributed")
 
