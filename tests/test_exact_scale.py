@@ -9,7 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lmicons.exact import (
+from lmicons.exact_linalg import (
     _congruence_dominance,
     _dominant,
     _integer_congruence,
