@@ -20,7 +20,7 @@ import lmicons
 SECTIONS: dict[str, tuple[str, ...]] = {
     "Graph sets": ("lmicons.graphs",),
     "The questions": ("lmicons.decide", "lmicons.search", "lmicons.falsify"),
-    "Results": ("lmicons.results",),
+    "Results": ("lmicons.results", "lmicons.verdicts", "lmicons.searchresults"),
     "Proof files and exact checks": (
         "lmicons.certificate", "lmicons.quadratic", "lmicons.polynomial",
         "lmicons.counterexample", "lmicons.verify", "lmicons.cycles",
@@ -29,6 +29,7 @@ SECTIONS: dict[str, tuple[str, ...]] = {
     "Simulation and figures": ("lmicons.simulate", "lmicons.trajectory", "lmicons.schedule",
                                "lmicons.plot"),
     "The paper's bounds": ("lmicons.bounds",),
+    "Run a study on Dask": ("lmicons.sweep", "lmicons.sweep_table"),
     "Errors and warnings": ("lmicons.errors",),
 }
 

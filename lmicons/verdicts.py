@@ -1,0 +1,148 @@
+"""The vocabulary every result shares: the verdict, a disproof of a mode, one search step.
+
+* :class:`Verdict` - CERTIFIED (exact proof), DISPROVED (a checked counterexample),
+  INCONCLUSIVE (neither; the reason says why).
+* :class:`Disproof` - a mode that does not converge (or decays too slowly), with evidence.
+* :class:`SearchStep` - one step of a search (trace and progress line).
+
+The results built from them are :mod:`lmicons.results` (one question at one ``h``) and
+:mod:`lmicons.searchresults` (the searches over ``h`` and rates); both re-export these names.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["Verdict", "Disproof", "SearchStep"]
+
+
+class Verdict(enum.Enum):
+    """The three answers lmicons gives.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6").verdict
+    <Verdict.CERTIFIED: 'certified'>
+    >>> Verdict("disproved"), str(Verdict.INCONCLUSIVE)
+    (<Verdict.DISPROVED: 'disproved'>, 'INCONCLUSIVE')
+    """
+
+    CERTIFIED = "certified"
+    DISPROVED = "disproved"
+    INCONCLUSIVE = "inconclusive"
+
+    def __str__(self) -> str:
+        return self.name
+
+
+def _sector_dict(sector: Any) -> dict[str, str] | None:
+    """The ``"sector"`` entry of a result's JSON (None for the linear protocol)."""
+    return None if sector is None else sector.to_dict()
+
+
+def _sector_text(sector: Any) -> str:
+    """The heading suffix of a result for a sector of couplings (see :mod:`lmicons.sector`)."""
+    return "" if sector is None else f", every coupling f in the sector {sector}"
+
+
+@dataclass(frozen=True)
+class Disproof:
+    """Evidence that a claim is false: a mode that, used forever, breaks it.
+
+    Attributes
+    ----------
+    kind : str
+        ``"no-spanning-tree"``, ``"dt-mode-not-converging"``, ``"ct-rate-too-high"`` or
+        ``"dt-factor-too-low"``.
+    graph : str
+        The mode's graph.
+    mode : str
+        ``"CT"`` or ``"DT"``.
+    eigenvalue : complex
+        The offending eigenvalue of ``L_s`` (floating-point value, for reading).
+    detail : str
+        The argument in words.
+    method : str
+        How it was proved: ``"combinatorial"`` (condensation), ``"Schur-Cohn (exact)"`` or
+        ``"arb root enclosure"``.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> d = lmicons.certify(lmicons.GraphSet.example("path-3"), "0.7").disproof   # h_nec = 2/3
+    >>> d.kind, d.graph, d.mode, d.method
+    ('dt-mode-not-converging', 'P3', 'DT', 'Schur-Cohn (exact)')
+    >>> d.eigenvalue
+    (3+0j)
+    """
+
+    kind: str
+    graph: str
+    mode: str
+    eigenvalue: complex
+    detail: str
+    method: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "graph": self.graph, "mode": self.mode,
+                "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
+                "detail": self.detail, "method": self.method}
+
+    def __str__(self) -> str:
+        return f"{self.mode} mode {self.graph}: {self.detail} [{self.method}]"
+
+
+@dataclass(frozen=True)
+class SearchStep:
+    """One step of a search, for the trace and the progress line.
+
+    Attributes
+    ----------
+    index : int
+    kind : str
+        ``"candidate"``, ``"probe"``, ``"dinkelbach"``, ``"extrapolate"``, ``"bracket"``,
+        ``"exact-check"``.
+    level : float
+        The level tried (``h`` or a rate).
+    status : str
+        Solver status, or ``"no-sdp"`` for closed-form candidates, or the exact check's
+        outcome.
+    margin : float or None
+    own_level : float or None
+        The level the resulting ``P`` certifies by its own generalized eigenvalues.
+    lo, hi : float
+        The bracket after the step.
+    seconds : float
+    note : str
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> step = lmicons.max_certified_h(lmicons.GraphSet.example("path-3")).trace[0]
+    >>> step.index, step.kind, step.status, step.note
+    (1, 'candidate', 'no-sdp', '[h] P = I')
+    """
+
+    index: int
+    kind: str
+    level: float
+    status: str
+    margin: float | None
+    own_level: float | None
+    lo: float
+    hi: float
+    seconds: float
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: getattr(self, k) for k in ("index", "kind", "level", "status", "margin",
+                                              "own_level", "lo", "hi", "seconds", "note")}
+
+    def __str__(self) -> str:
+        m = "" if self.margin is None else f" t={self.margin:+.3e}"
+        o = "" if self.own_level is None else f" own={self.own_level:.10g}"
+        return (f"#{self.index:<2d} {self.kind:<11} at {self.level:.10g}: {self.status}{m}{o} "
+                f"-> [{self.lo:.10g}, {self.hi:.10g}] ({self.seconds:.2f}s) {self.note}").rstrip()
