@@ -46,7 +46,8 @@ from .errors import LmiconsError, StudyError
 from .exact import fraction_str, to_fraction, to_level
 from .falsify import find_counterexample
 from .families import FAMILIES, random_graph_set
-from .graphs import GraphSet, _ExactLoader
+from .graphinput import _ExactLoader
+from .graphs import GraphSet
 from .search import max_certified_h, max_decay_rate
 
 __all__ = ["TASKS", "Study", "StudyRow", "load_study", "row_id", "task_function"]

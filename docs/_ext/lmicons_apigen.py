@@ -18,7 +18,7 @@ import lmicons
 
 #: Section heading -> the modules whose public names it lists, in page order.
 SECTIONS: dict[str, tuple[str, ...]] = {
-    "Graph sets": ("lmicons.graphs",),
+    "Graph sets": ("lmicons.graphs", "lmicons.graphinput"),
     "The questions": ("lmicons.decide", "lmicons.search", "lmicons.falsify"),
     "Results": ("lmicons.results", "lmicons.verdicts", "lmicons.searchresults"),
     "Proof files and exact checks": (
