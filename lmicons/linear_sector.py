@@ -77,9 +77,10 @@ class LinearSectorCertificate(JSONFile, RatedProof):
     >>> import lmicons
     >>> pair = lmicons.GraphSet.example("directed-switching-pair")
     >>> r = lmicons.certify(pair, "0.395", sector=(2, 2))      # the linear system at h = 0.79
-    >>> c = r.certificate               # the ladder's rung above the CQLF: an invariant polytope
-    >>> type(c).__name__, type(c.linear).__name__, c.check().valid
-    ('LinearSectorCertificate', 'PolytopeCertificate', True)
+    >>> type(r.certificate).__name__, type(r.certificate.linear).__name__
+    ('LinearSectorCertificate', 'PolytopeCertificate')
+    >>> r.certificate.check().valid
+    True
     """
 
     sector: Sector
