@@ -21,8 +21,14 @@ PACKAGE = ROOT / "lmicons"
 # circles (decide/search dispatch sector= and dwell= to modules that call them back). Delete
 # this set once part A has landed; the test then requires no circle at all.
 PART_A_TODO = {
-    "lmicons.decide", "lmicons.search", "lmicons.falsify", "lmicons.sector_search",
-    "lmicons.sector_rates", "lmicons.engine", "lmicons.dualproof", "lmicons.dwelldecide",
+    "lmicons.decide",
+    "lmicons.search",
+    "lmicons.falsify",
+    "lmicons.sector_search",
+    "lmicons.sector_rates",
+    "lmicons.engine",
+    "lmicons.dualproof",
+    "lmicons.dwelldecide",
     "lmicons.dwellsearch",
 }
 
