@@ -18,16 +18,18 @@ import lmicons
 
 #: Section heading -> the modules whose public names it lists, in page order.
 SECTIONS: dict[str, tuple[str, ...]] = {
-    "Graph sets": ("lmicons.graphs",),
+    "Graph sets": ("lmicons.graphs", "lmicons.graphinput"),
     "The questions": ("lmicons.decide", "lmicons.search", "lmicons.falsify"),
-    "Results": ("lmicons.results",),
+    "Results": ("lmicons.results", "lmicons.verdicts", "lmicons.searchresults"),
     "Proof files and exact checks": (
         "lmicons.certificate", "lmicons.quadratic", "lmicons.polynomial",
         "lmicons.counterexample", "lmicons.verify", "lmicons.cycles",
     ),
     "The nonlinear protocol": ("lmicons.sector", "lmicons.sector_certificate"),
-    "Simulation and figures": ("lmicons.simulate", "lmicons.schedule", "lmicons.plot"),
+    "Simulation and figures": ("lmicons.simulate", "lmicons.trajectory", "lmicons.schedule",
+                               "lmicons.plot"),
     "The paper's bounds": ("lmicons.bounds",),
+    "Run a study on Dask": ("lmicons.sweep", "lmicons.sweep_table"),
     "Errors and warnings": ("lmicons.errors",),
 }
 
