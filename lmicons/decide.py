@@ -27,145 +27,28 @@ from typing import Any
 import numpy as np
 
 from .bestcycle import best_cycle
-from .bounds import analytic_bounds
-from .candidates import Candidate, cheap_candidates, commuting_levels
-from .cqlf import ClaimFamily, HFamily
+from .cqlf_search import quadratic_claim
 from .disproof import dt_mode_disproof, rate_disproof, spanning_tree_disproof
-from .engine import Engine, Family
 from .errors import ArgumentError
-from .exact import fraction_str, to_level
+from .exact import to_level
 from .falsify import find_counterexample
-from .firstorder import make_cqlf_problem
 from .graphs import GraphSet
 from .invariant_polytope import polytope_certificate
-from .jsonio import now
 from .ladder import LADDER_SOLVES, POLYTOPE_BUDGET, RUNG_SOLVES, plan_ladder
-from .lmi import block_margins
 from .pcsearch import certify_path_complete
 from .polysearch import certify_at_degree, degree_plan, sector_degree
 from .protocol import at_gain_certify
-from .quadratic import Certificate
 from .results import CertifyResult, Verdict
 from .sector import as_sector
 from .sector_search import certify_sprocedure
 from .stochastic import stochastic_certificate
-from .subspace import orthonormal_reduced
-from .verify import CheckResult, verify_lmis
+from .verify import CheckResult
 from .work import Deadline, pinned
 
 __all__ = ["certify"]
 
 #: longest cycle certify() searches (the budget usually stops it first)
 CERTIFY_MAX_LENGTH = 32
-# SDP solves the quadratic search may spend on one claim
-_CLAIM_SOLVES = 40     # max_certified_h's default budget: the same search, stopped earlier
-# the rate search aims this far (relative) above the claim
-_AIM = 2e-6
-# the consensus search runs with max_certified_h's default tolerance (the same trajectory)
-_SEARCH_RTOL = 1e-6
-
-
-def _quadratic(gs: GraphSet, hq: Fraction, rq: Fraction, kq: Fraction, use_sdp: bool,
-               deadline: Deadline | None = None
-               ) -> tuple[Certificate | None, str, dict[str, float], str, int, np.ndarray | None,
-                          CheckResult | None]:
-    """The quadratic certificate of a claim: closed forms, then the search engine aimed at
-    the claim. Returns (certificate, reason, margins, method, SDP calls, best P, the exact
-    check that proved the certificate)."""
-    lbars = list(orthonormal_reduced(gs))
-    hf, rf, kf = float(hq), float(rq), float(kq)
-    tried: list[tuple[Candidate, dict[str, float]]] = []
-    # floating point only screens: a candidate within rounding of the boundary is still
-    # sent to the exact check (P = I is exact, and may prove a claim with a 1e-20 margin)
-    scale = (1.0 + max(float(np.linalg.norm(L, 2)) for L in lbars)) ** 2
-    for cand in cheap_candidates(gs, h=hf):
-        margins = block_margins(lbars, gs.graph_names, cand.P, h=hf, rho=rf, kappa=kf)
-        tried.append((cand, margins))
-        if min(margins.values()) > -1e-9 * scale or cand.claim_h is not None:
-            res = verify_lmis(gs, hq, rq, kq, cand.rational())
-            if res.valid:
-                cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in cand.rational()),
-                                   method=cand.label, created=now())
-                return (cert, f"{cand.label} proved exactly: {res.reason}", margins,
-                        cand.label, 0, cand.P, res)
-    best_cand, best_margins = max(tried, key=lambda cm: min(cm[1].values()))
-    if not use_sdp:
-        return (None, "no closed-form candidate works and SDP is disabled (use_sdp=False)",
-                best_margins, best_cand.label, 0, None, None)
-    # 1. one well-centred SDP at the claim (P >= t I): enough far from the boundary
-    # (Clarabel below the crossover size, the first-order solver above it, as in max-h)
-    problem = make_cqlf_problem(lbars, ct=rq > 0, dt=True)
-    label = getattr(problem, "label", "SDP (Clarabel, cvxpy)")
-    out = problem.solve(h=hf, rho=rf, kappa=kf)
-    calls = out.calls
-    if out.accurate and out.margin is not None and out.margin > 0:
-        P_rat = Candidate(label, out.P).rational()
-        res = verify_lmis(gs, hq, rq, kq, P_rat)
-        if res.valid:
-            cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in P_rat), method=label,
-                               created=now())
-            margins = block_margins(lbars, gs.graph_names, out.P, h=hf, rho=rf, kappa=kf)
-            return (cert, f"{label} at h = {fraction_str(hq)} proved exactly: {res.reason}",
-                    margins, label, calls, out.P, res)
-    # 2. the search engine: for consensus the very search of max_certified_h (same
-    # candidates, probe at h_nec, Dinkelbach chains, retries), stopped once a candidate's
-    # own level passes h; for rates the claim as a level (theta = 1 is the claim)
-    if rq == 0 and kq == 1:
-        limit = analytic_bounds(gs).h_nec
-        # a fresh model, as in max_certified_h (Clarabel's answers depend on its history)
-        fam: Family = HFamily(gs, lbars, lambda: make_cqlf_problem(lbars, ct=False, dt=True),
-                                limit=limit, base=0.0)
-        target = hf
-        eng = Engine(fam, _SEARCH_RTOL, _CLAIM_SOLVES, [], None, deadline=deadline)
-        for cand in cheap_candidates(gs, h=commuting_levels(limit, _SEARCH_RTOL)):
-            eng.add(cand)
-    else:
-        fam = ClaimFamily(gs, lbars, lambda: problem, limit=1 + _AIM, base=0.0, h=hf, rho=rf,
-                           kappa=kf)
-        target = 1.0
-        eng = Engine(fam, _AIM / 2, _CLAIM_SOLVES, [], None, deadline=deadline)
-        for cand, _ in tried:
-            eng.add(cand)
-    eng.stop_at = target
-    eng.run()
-    pool = sorted(eng.pool, key=lambda p: -p.theta)
-    eng.solves += calls
-    last = None
-    for pooled in pool[:6]:
-        if not pooled.theta >= target * (1 - 1e-9):
-            break
-        P_rat = pooled.cand.rational()
-        res = verify_lmis(gs, hq, rq, kq, P_rat)
-        last = res
-        if res.valid:
-            cert = Certificate(gs, hq, rq, kq, tuple(tuple(r) for r in P_rat),
-                               method=pooled.cand.label, created=now())
-            margins = block_margins(lbars, gs.graph_names, pooled.cand.P, h=hf, rho=rf,
-                                    kappa=kf)
-            return (cert, f"{pooled.cand.label} at h = {fraction_str(hq)} proved exactly: "
-                          f"{res.reason}", margins, pooled.cand.label, eng.solves,
-                    pooled.cand.P, res)
-    bestP = pool[0].cand.P if pool else None
-    margins = (block_margins(lbars, gs.graph_names, bestP, h=hf, rho=rf, kappa=kf)
-               if bestP is not None else best_margins)
-    if last is not None:
-        why = (f"the best candidate P reaches the claim numerically but failed the exact "
-               f"check: {last.reason}")
-    elif pool:
-        reach = pool[0].theta / target if target else pool[0].theta
-        what = "h" if (rq == 0 and kq == 1) else "of the claimed rates"
-        why = (f"no common quadratic Lyapunov function found: the best P reaches "
-               f"{reach:.6g} times the claimed {what} ({eng.solves} SDP solves)")
-    else:
-        why = f"no common quadratic Lyapunov function found ({eng.solves} SDP solves)"
-    if eng.hi_basis == "solver" and eng.hi < target:
-        why += (f"; Clarabel finds no CQLF for h >= {eng.hi:.10g} (a solver claim)"
-                if rq == 0 and kq == 1 else
-                f"; Clarabel finds no CQLF beyond {eng.hi:.6g} times the claimed rates "
-                "(a solver claim)")
-    return None, why, margins, label if pool else best_cand.label, eng.solves, bestP, None
-
-
 @pinned
 def certify(
     gs: GraphSet,
@@ -332,7 +215,7 @@ def certify(
         head = [why + f"; falling back to the rungs below degree {2 * dmax} that fit"]
         notes += head
         rungs = [r for r in rungs if r.kind == "sos" and r.order < dmax and r.skip is None]
-    cert, why, margins, method_label, calls, bestP, proof = _quadratic(gs, hq, rq, kq, use_sdp,
+    cert, why, margins, method_label, calls, bestP, proof = quadratic_claim(gs, hq, rq, kq, use_sdp,
                                                                        deadline)
     solves += calls
     if cert is not None:  # proof: the exact check of exactly this certificate

@@ -17,6 +17,7 @@ from typing import Any
 
 from .bounds import analytic_bounds
 from .candidates import Candidate
+from .cqlf_search import quadratic_claim
 from .disproof import spanning_tree_disproof
 from .dwell import DwellCertificate, from_cqlf, from_path_complete
 from .dwellcycles import DwellCounterexample, find_counterexample_dwell
@@ -70,7 +71,6 @@ def certify_dwell(gs: GraphSet, h: object, dwell: Any, *, max_solves: int = 16,
     >>> certify_dwell(gs, "0.81", Dwell(2, ct=False)).verdict.name          # h_fals 0.8086
     'DISPROVED'
     """
-    from .decide import certify  # noqa: PLC0415 - decide dispatches here
     from .pcsearch import certify_path_complete  # noqa: PLC0415
 
     t0 = time.perf_counter()
@@ -95,9 +95,9 @@ def certify_dwell(gs: GraphSet, h: object, dwell: Any, *, max_solves: int = 16,
             return done(Verdict.DISPROVED, f"the DT mode of {g} held forever does not "
                         f"converge (every dwell allows it): {c.reason}", cex=cex, chk=c,
                         method="single mode")
-    q = certify(gs, hq, degree=2, falsify=False, use_sdp=max_solves > 0)
-    solves += q.sdp_solves
-    cqlf = q.certificate if isinstance(q.certificate, Certificate) else None
+    q, _, _, _, q_solves, _, _ = quadratic_claim(gs, hq, Fraction(0), Fraction(1), max_solves > 0)
+    solves += q_solves
+    cqlf = q if isinstance(q, Certificate) else None
     if cqlf is not None:
         for var in variants_for(d):
             c = from_cqlf(cqlf, d, var) if d.K > 1 else from_path_complete(

@@ -29,6 +29,7 @@ import numpy as np
 
 from .bounds import analytic_bounds
 from .candidates import Candidate
+from .cqlf_search import max_h_cqlf
 from .disproof import h_nec_upper, spanning_tree_disproof
 from .dwell import DwellCertificate, from_cqlf, from_path_complete
 from .dwellcycles import (
@@ -141,7 +142,7 @@ def arbitrary_certificate(gs: GraphSet, *, rtol: float = 1e-4, max_solves: int =
                           progress: Progress | None = None
                           ) -> tuple[DwellCertificate | None, Certificate | None, int, str]:
     """The ``K = 1`` certificate (arbitrary switching, every ``h' <= h``): the CQLF search
-    (:func:`lmicons.max_certified_h` with ``degree=2``), then the path-complete rung of
+    (:func:`lmicons.cqlf_search.max_h_cqlf`), then the path-complete rung of
     order 1 started from it (:func:`lmicons.max_h_path_complete`), as a dwell certificate.
 
     Returns
@@ -151,10 +152,8 @@ def arbitrary_certificate(gs: GraphSet, *, rtol: float = 1e-4, max_solves: int =
         and what happened.
     """
     from .pcsearch import max_h_path_complete  # noqa: PLC0415
-    from .search import max_certified_h  # noqa: PLC0415 - search dispatches here
 
-    cq = max_certified_h(gs, degree=2, falsify=False, rtol=rtol, max_solves=max_solves,
-                         progress=progress)
+    _, cq = max_h_cqlf(gs, rtol=rtol, max_solves=max_solves, progress=progress)
     cqlf = cq.certificate if isinstance(cq.certificate, Certificate) else None
     solves = cq.sdp_solves
     if cq.certificate is None:

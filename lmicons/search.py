@@ -34,12 +34,13 @@ from fractions import Fraction
 from typing import Any
 
 from .bounds import analytic_bounds
-from .candidates import Candidate, cheap_candidates, commuting_levels, own_h, own_rates
+from .candidates import Candidate, cheap_candidates, own_h, own_rates
 from .counterexample import Counterexample
-from .cqlf import AlphaFamily, HFamily, KappaFamily, RhoFamily
+from .cqlf import AlphaFamily, KappaFamily, RhoFamily
+from .cqlf_search import max_h_cqlf
 from .cycles import check_cycle, cycle_str
-from .disproof import dt_mode_disproof, h_nec_upper, spanning_tree_disproof
-from .dualproof import dual_h_bound, prove_no_cqlf, prove_upper
+from .disproof import dt_mode_disproof, spanning_tree_disproof
+from .dualproof import dual_h_bound, prove_no_cqlf
 from .engine import Engine, Family, check_budget, check_rtol, dt_exponent
 from .errors import ArgumentError
 from .exact import decimal_str, float_above, float_below, to_level
@@ -246,7 +247,6 @@ def max_certified_h(
         return MaxHResult(Verdict.DISPROVED, 0.0, 0.0, "none", 0.0, None, None, 0, None, (),
                           f"no h > 0 works: {nod}", rtol, time.perf_counter() - t0,
                           graph_set=gs.name, disproof=nod)
-    lbars = list(orthonormal_reduced(gs))
     if solver not in ("auto", "clarabel", "first-order"):
         raise ArgumentError(f"solver must be 'auto', 'clarabel' or 'first-order', got {solver!r}")
     # the first rung of every directed search: the stochastic bound, O(m n^2); where it
@@ -257,67 +257,9 @@ def max_certified_h(
     cqlf_solves = max_solves
     if stochastic is not None and float(stochastic.h) >= b.h_nec * (1 - 0.5 * rtol):
         cqlf_solves = 0
-    fam = HFamily(gs, lbars, lambda: make_cqlf_problem(lbars, ct=False, dt=True, solver=solver),
-                   limit=b.h_nec, base=0.0)
-    eng = Engine(fam, rtol, cqlf_solves, steps, progress, deadline=deadline)
-    for cand in cheap_candidates(gs, h=commuting_levels(b.h_nec, rtol)):
-        eng.add(cand)
-    eng.run()
-    first_order = getattr(fam._problem, "dual_search", None) is not None
-    if eng.best is not None and (eng.hi_basis == "solver" or (first_order and not eng.close())):
-        # the upper end, proved: dual certificates of the solves that came back infeasible,
-        # and if none proves a tight bound, one solve a little further up
-        proved, no_cqlf = prove_upper(gs, eng, rtol, eng.best.theta)
-    else:
-        proved, no_cqlf = None, None
-    cert, res = eng.certificate(gs)
-    hi, basis = eng.hi, eng.hi_basis
-    seconds = time.perf_counter() - t0
-    nec_up = h_nec_upper(gs, b.h_nec_graph)
-    if cert is None:
-        why = res.reason if res is not None else "no candidate P certifies any h > 0"
-        return finish(MaxHResult(Verdict.INCONCLUSIVE, 0.0, hi if basis == "solver" else nec_up,
-                          basis, b.h_nec, b.paper_bound, b.paper_theorem, eng.solves, None,
-                          tuple(steps), f"no certificate: {why}", rtol, seconds,
-                          graph_set=gs.name, h_hi_proved=min(nec_up, proved or math.inf),
-                          h_hi_proved_basis="no-cqlf" if proved and proved < nec_up else "h_nec",
-                          no_cqlf_check=no_cqlf))
-    h_lo = float_below(cert.h)
-    if basis == "solver" and h_lo >= hi:  # the exact certificate refutes the solver's claim
-        hi, basis = b.h_nec, "h_nec"
-    if basis == "h_nec":
-        hi = nec_up
-    if proved is not None and proved < nec_up:
-        h_proved, proved_basis = proved, "no-cqlf"
-    else:
-        h_proved, proved_basis, no_cqlf = nec_up, "h_nec", None
-    hi = min(hi, h_proved)
-    if hi == h_proved:
-        basis = proved_basis
-    gap = (hi - h_lo) / hi if hi > 0 else 0.0
-    parts = ["h_lo proved exactly (every h in (0, h_lo])"]
-    if basis == "h_nec":
-        parts.append(f"h_hi = h_nec: the DT mode of graph {b.h_nec_graph} alone fails from "
-                     "there on")
-    elif basis == "no-cqlf":
-        parts.append("h_hi proved exactly: no common quadratic Lyapunov function exists for "
-                     "h >= h_hi (dual certificate)")
-    else:
-        parts.append("h_hi: Clarabel finds no CQLF there (a solver claim, not a proof)")
-        if proved_basis == "no-cqlf":
-            parts.append(f"proved: no CQLF for h >= {h_proved:.10g}")
-    if basis != "h_nec":
-        parts.append(f"consensus itself may hold up to h_nec = {b.h_nec:.10g}")
-    parts.append(f"relative gap {gap:.1e}")
-    reason = "; ".join(parts)
-    if gap > rtol:
-        reason += (f". The bracket is wider than rtol = {rtol:g}: the search stopped after "
-                   f"{eng.solves} solves (solver accuracy near the boundary, conditioning of "
-                   "P, or budget)")
-    return finish(MaxHResult(Verdict.CERTIFIED, h_lo, hi, basis, b.h_nec, b.paper_bound,
-                             b.paper_theorem, eng.solves, cert, tuple(steps), reason, rtol,
-                             seconds, graph_set=gs.name, h_hi_proved=h_proved,
-                             h_hi_proved_basis=proved_basis, no_cqlf_check=no_cqlf))
+    nec_up, r = max_h_cqlf(gs, rtol=rtol, max_solves=cqlf_solves, solver=solver,
+                           progress=progress, steps=steps, deadline=deadline, bounds=b, t0=t0)
+    return r if r.verdict is Verdict.DISPROVED else finish(r)
 
 
 def _degree_options(degree: int | str, options: Mapping[str, Any] | None) -> dict[str, Any]:

@@ -17,34 +17,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "lmicons"
 
-# TODO(issue 18, part A): the modules part A is rewriting (the level search over families, the
-# protocol as data). Delete these sets once part A has landed: the tests then require no import
-# circle at all and no module over MAX_LINES.
-PART_A = {
-    "lmicons.decide",
-    "lmicons.search",
-    "lmicons.falsify",
-    "lmicons.sector_search",
-    "lmicons.sector_rates",
-    "lmicons.engine",
-    "lmicons.dualproof",
-    "lmicons.polysearch",
-    "lmicons.candidates",
-    "lmicons.cqlf",
-    "lmicons.family",
-    "lmicons.protocol",
-    "lmicons.sector_family",
-}
-# TODO(issue 18, part A): circles through part A's dispatchers: certify and max_certified_h send
-# dwell= to these modules, which call them back for the quadratic certificate
-PART_A_TODO = PART_A | {
-    "lmicons.dwelldecide",
-    "lmicons.dwellsearch",
-}
-
 #: modules may grow to about 600 lines; this is the hard limit of the test
 MAX_LINES = 650
-LONG_TODO = PART_A
 
 
 def _name(path: Path) -> str:
@@ -139,14 +113,13 @@ def test_the_import_graph_sees_local_and_relative_imports():
 
 
 def test_no_import_circles():
-    bad = [sorted(c) for c in tangles(import_graph()) if not c <= PART_A_TODO]
+    bad = [sorted(c) for c in tangles(import_graph())]
     assert not bad, f"import circles: {bad}"
 
 
 def test_modules_stay_short():
     long = {m: n for m, p in _modules().items()
-            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_LINES
-            and m not in LONG_TODO}
+            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
     assert not long, f"modules over {MAX_LINES} lines: {long}"
 
 

@@ -140,7 +140,7 @@ def test_certify_says_time_limited_whatever_the_verdict(monkeypatch):
             super().__init__(seconds)
             made.append(self)
 
-    real = decide._quadratic
+    real = decide.quadratic_claim
 
     def cut(*args, **kw):
         made[0].at = -math.inf
@@ -150,7 +150,7 @@ def test_certify_says_time_limited_whatever_the_verdict(monkeypatch):
             made[0].at = math.inf            # nothing else is cut
 
     monkeypatch.setattr(decide, "Deadline", Captured)
-    monkeypatch.setattr(decide, "_quadratic", cut)
+    monkeypatch.setattr(decide, "quadratic_claim", cut)
     pair = lmicons.GraphSet.example("directed-switching-pair")
     r = lmicons.certify(pair, "0.8059", time_limit=3600)
     assert made[0].hit
