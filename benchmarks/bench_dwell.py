@@ -68,7 +68,7 @@ def graph_set(name: str):
 def one_row(name: str) -> dict:
     """Run one row in this process (called in a subprocess)."""
     import lmicons
-    from lmicons.cycles import cycle_str
+    from lmicons.counterexamples.cycles import cycle_str
 
     setname, K, tau, ct = ROWS[name]
     gs = graph_set(setname)

@@ -35,9 +35,9 @@ from pathlib import Path
 import numpy as np
 
 import lmicons
-from lmicons.disproof import h_nec_upper
-from lmicons.exact import round_up
-from lmicons.falsify import _letters, default_taus
+from lmicons.counterexamples.disproof import h_nec_upper
+from lmicons.counterexamples.falsify import _letters, default_taus
+from lmicons.proofs.exact import round_up
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_max_h import instance  # noqa: E402
@@ -95,7 +95,7 @@ def main() -> None:
             secs = time.perf_counter() - t0
             row = {"family": family, "n": 10, "m": 3, "seed": seed, "h_nec": r.h_nec,
                    "h_lo": r.h_lo, "h_fals": None if cex is None else float(cex.h),
-                   "cycle": None if cex is None else lmicons.cycles.cycle_str(cex.cycle),
+                   "cycle": None if cex is None else lmicons.counterexamples.cycles.cycle_str(cex.cycle),
                    "searches": len(runs), "products": sum(x.products for x in runs),
                    "seconds": secs}
             if cex is not None and r.h_lo < float(cex.h) * (1 - 1e-6):

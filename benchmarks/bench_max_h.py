@@ -23,7 +23,7 @@ Usage::
     python benchmarks/bench_max_h.py --only directed:30:5 --only undirected:100:3
 
 Each row also times ``max_certified_h`` as users run it (falsification on: ``h_fals`` with
-its work budget, see lmicons.search), as "with h_fals s" and "ratio, h_fals on".
+its work budget, see lmicons.search.maxh), as "with h_fals s" and "ratio, h_fals on".
 
 Results are written to benchmarks/results/max_h.json and printed as a markdown table.
 """
@@ -43,8 +43,8 @@ import networkx as nx
 import numpy as np
 
 import lmicons
-from lmicons.bounds import analytic_bounds
-from lmicons.subspace import orthonormal_reduced
+from lmicons.model.bounds import analytic_bounds
+from lmicons.model.subspace import orthonormal_reduced
 
 RTOL = 1e-6
 

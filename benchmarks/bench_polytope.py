@@ -39,11 +39,11 @@ from pathlib import Path
 import numpy as np
 
 import lmicons
-from lmicons.exact import float_above, float_below
-from lmicons.invariant_polytope import cycle_crossing, leading_eigenvalue
-from lmicons.polytope_search import max_h_polytope
-from lmicons.stochastic import stochastic_certificate
-from lmicons.subspace import rational_reduced
+from lmicons.model.subspace import rational_reduced
+from lmicons.proofs.exact import float_above, float_below
+from lmicons.proofs.stochastic import stochastic_certificate
+from lmicons.search.invariant_polytope import cycle_crossing, leading_eigenvalue
+from lmicons.search.polytope import max_h_polytope
 
 ROOT = Path(__file__).resolve().parent.parent
 PAIR_CYCLE = [("DT", "G1")] * 8 + [("DT", "G2")] * 2 + [("DT", "G1")] + [("DT", "G2")] * 5

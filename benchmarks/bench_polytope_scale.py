@@ -9,7 +9,7 @@ pairs. Then, each in its own subprocess with a timeout:
   ref (default ``main``, exported with ``git archive``);
 * ``after``: the same call with this checkout's code;
 
-both with the same work budget (default: this checkout's ``lmicons.ladder.POLYTOPE_BUDGET``;
+both with the same work budget (default: this checkout's ``lmicons.search.ladder.POLYTOPE_BUDGET``;
 for code without its ``widen`` option the same schedule of builds is replayed, one
 ``max_h_polytope`` call of one build each).
 With ``--max-h`` the default ``lmicons.max_certified_h(gs)`` (the ladder as users run it) is
@@ -83,8 +83,8 @@ def graph_set(name: str):
 def candidate(name: str) -> tuple[list, dict]:
     """The row's candidate cycle (step lists) and facts about it (this checkout's code)."""
     import lmicons
-    from lmicons.cycles import step_to_list
-    from lmicons.invariant_polytope import cycle_crossing, leading_eigenvalue
+    from lmicons.counterexamples.cycles import step_to_list
+    from lmicons.search.invariant_polytope import cycle_crossing, leading_eigenvalue
 
     gs = graph_set(name)
     t0 = time.perf_counter()
@@ -118,7 +118,7 @@ def _search(gs, cycle: list, budget: dict):
     builds were made (the same builds the option makes when at most one succeeds last)."""
     import inspect
 
-    from lmicons.polytope_search import max_h_polytope
+    from lmicons.search.polytope import max_h_polytope
 
     if "widen" not in budget or "widen" in inspect.signature(max_h_polytope).parameters:
         res = max_h_polytope(gs, cycle, None, rtol=1e-6, **budget)
@@ -293,7 +293,7 @@ def main() -> None:
         print(json.dumps(child(a["name"], a["mode"], a["cycle"], a["budget"])), flush=True)
         return
     sys.path.insert(0, str(ROOT))
-    from lmicons.ladder import POLYTOPE_BUDGET
+    from lmicons.search.ladder import POLYTOPE_BUDGET
 
     budget = json.loads(args.budget) if args.budget else dict(POLYTOPE_BUDGET)
     names = args.only or ROWS

@@ -11,8 +11,8 @@ Issue 17. Two parts, each call in a fresh subprocess:
 2. **Budgets.** The times of the default ``max_certified_h(gs)`` (falsification on, the whole
    ladder) at n = 5, 20, 100 and 300 (``directed`` family), with the number of SDP solves,
    cycle-search products and the certificate's kind: the work budgets count solves,
-   iterations and products, scaled with n (lmicons.ladder, lmicons.smp.product_budget,
-   lmicons.firstorder.default_budget), and this is what they cost on this machine.
+   iterations and products, scaled with n (lmicons.search.ladder, lmicons.counterexamples.smp.product_budget,
+   lmicons.solvers.firstorder.default_budget), and this is what they cost on this machine.
 
 Usage::
 

@@ -36,8 +36,8 @@ import networkx as nx
 import numpy as np
 
 import lmicons
-from lmicons.sector import EdgeForm, edge_forms
-from lmicons.sector_lmi import SectorProblem
+from lmicons.model.sector import EdgeForm, edge_forms
+from lmicons.solvers.sector_lmi import SectorProblem
 
 RTOL = 1e-6
 SECTORS = [lmicons.Sector("1/2", 1), lmicons.Sector("1/10", 3)]

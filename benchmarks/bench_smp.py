@@ -104,7 +104,7 @@ def brute(mats: list[np.ndarray], length: int) -> tuple[float, int]:
 
 def one_search(gs, h: Fraction) -> dict:
     import lmicons  # noqa: PLC0415
-    from lmicons.bestcycle import _letters  # noqa: PLC0415
+    from lmicons.counterexamples.bestcycle import _letters  # noqa: PLC0415
 
     length = {2: 14, 3: 8}.get(gs.m, 6)
     t0 = time.perf_counter()

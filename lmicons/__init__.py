@@ -14,17 +14,17 @@ systems"): the network switches arbitrarily between CT modes ``dx/dt = -L_s x`` 
   figures with ``V`` against the certified bound;
 * :func:`analytic_bounds` - the paper's bounds and the closed forms, for comparison;
 * ``sector=Sector(gamma1, gamma2)`` on the functions above - the paper's nonlinear protocol
-  (Corollary 1), for every odd coupling in the sector (:mod:`lmicons.sector_search`);
+  (Corollary 1), for every odd coupling in the sector (:mod:`lmicons.search.sector`);
 * :func:`max_h_polytope` / :func:`polytope_certificate` - invariant-polytope certificates
   below a candidate cycle's crossing (the exact limit when the cycle is spectrum-maximizing);
 * :func:`stochastic_certificate` - the bound ``h < 1/d_max`` with spanning trees;
 * :func:`max_h_path_complete` / :func:`certify_path_complete` - path-complete (multiple
   quadratic) Lyapunov functions on De Bruijn graphs of order k, for the medium sizes where one
-  quadratic is conservative (:mod:`lmicons.pcsearch`);
+  quadratic is conservative (:mod:`lmicons.search.pathcomplete`);
 * ``dwell=Dwell(K, tau)`` on the functions above, :func:`dwell_table`, :func:`min_dwell`,
   :func:`plot_dwell` -
   switching with dwell times: each DT graph held for at least ``K`` steps, each CT graph
-  for at least ``tau`` (:mod:`lmicons.dwellsearch`, :mod:`lmicons.dwelldecide`);
+  for at least ``tau`` (:mod:`lmicons.search.dwell`, :mod:`lmicons.search.dwelldecide`);
 * :func:`check` / :func:`load_certificate` - re-prove a certificate with no solver;
 * :func:`run_sweep` / :func:`load_study` / :func:`random_graph_set` - studies over many
   graph sets on Dask, resumable, with a summary by ``(n, m)``.
@@ -37,17 +37,12 @@ Examples
 <Verdict.CERTIFIED: 'certified'>
 """
 
-from .bestcycle import BestCycle, best_cycle
-from .bounds import AnalyticBounds, analytic_bounds, nonlinear_protocol_bound
-from .certificate import check, load_certificate
-from .counterexample import Counterexample
-from .cycles import CycleCheck, check_cycle
-from .decide import certify
-from .dwell import DwellCertificate
-from .dwellcycles import DwellCounterexample
-from .dwelldecide import dwell_table, min_dwell
-from .dwellmodel import Dwell
-from .dwellplot import plot_dwell
+from .counterexamples.bestcycle import BestCycle, best_cycle
+from .counterexamples.cycles import CycleCheck, check_cycle
+from .counterexamples.dwell import DwellCounterexample
+from .counterexamples.falsify import find_counterexample, find_growing_product, smallest_falsified_h
+from .counterexamples.hfals import FalsifiedH
+from .counterexamples.smp import max_growth_product
 from .errors import (
     ArgumentError,
     CertificateError,
@@ -58,24 +53,22 @@ from .errors import (
     StudyError,
     SweepError,
 )
-from .falsify import find_counterexample, find_growing_product, smallest_falsified_h
-from .families import random_graph_set
-from .graphs import GraphSet, example_names
-from .hfals import FalsifiedH
-from .invariant_polytope import polytope_certificate
-from .linear_sector import LinearSectorCertificate
-from .pathcomplete import PathCompleteCertificate, de_bruijn
-from .pcsearch import (
-    PathCompleteResult,
-    certify_path_complete,
-    max_h_path_complete,
-    min_kappa_path_complete,
-)
-from .plot import plot_simulation
-from .polynomial import PolynomialCertificate
-from .polytope import PolytopeCertificate
-from .polytope_search import PolytopeSearchResult, max_h_polytope
-from .quadratic import Certificate
+from .model.bounds import AnalyticBounds, analytic_bounds, nonlinear_protocol_bound
+from .model.dwell import Dwell
+from .model.families import random_graph_set
+from .model.graphs import GraphSet, example_names
+from .model.sector import Coupling, Sector
+from .proofs.counterexample import Counterexample
+from .proofs.dwell import DwellCertificate
+from .proofs.linear_sector import LinearSectorCertificate
+from .proofs.pathcomplete import PathCompleteCertificate, de_bruijn
+from .proofs.polynomial import PolynomialCertificate
+from .proofs.polytope import PolytopeCertificate
+from .proofs.quadratic import Certificate
+from .proofs.registry import check, load_certificate
+from .proofs.sector import SectorCertificate, SectorCounterexample
+from .proofs.stochastic import StochasticCertificate, stochastic_certificate
+from .proofs.verify import CheckResult
 from .results import (
     CertifyResult,
     DecayRateResult,
@@ -87,15 +80,22 @@ from .results import (
     SearchStep,
     Verdict,
 )
-from .search import max_certified_h, max_decay_rate
-from .sector import Coupling, Sector
-from .sector_certificate import SectorCertificate, SectorCounterexample
-from .simulate import Schedule, Segment, SimulationResult, simulate
-from .smp import max_growth_product
-from .stochastic import StochasticCertificate, stochastic_certificate
-from .study import Study, StudyRow, load_study
-from .sweep import SweepResult, read_table, run_sweep, sweep_report
-from .verify import CheckResult
+from .search.certify import certify
+from .search.dwelldecide import dwell_table, min_dwell
+from .search.invariant_polytope import polytope_certificate
+from .search.maxh import max_certified_h, max_decay_rate
+from .search.pathcomplete import (
+    PathCompleteResult,
+    certify_path_complete,
+    max_h_path_complete,
+    min_kappa_path_complete,
+)
+from .search.polytope import PolytopeSearchResult, max_h_polytope
+from .simulation.dwellplot import plot_dwell
+from .simulation.plot import plot_simulation
+from .simulation.simulate import Schedule, Segment, SimulationResult, simulate
+from .studies.study import Study, StudyRow, load_study
+from .studies.sweep import SweepResult, read_table, run_sweep, sweep_report
 
 __version__ = "0.1.0"
 

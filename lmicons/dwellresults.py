@@ -19,9 +19,9 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
-from .dwellmodel import Dwell
-from .exact import fraction_str
-from .jsonio import json_float
+from .model.dwell import Dwell
+from .proofs.exact import fraction_str
+from .proofs.jsonio import json_float
 from .results import SearchStep, Verdict
 
 __all__ = ["DwellCertifyResult", "DwellMaxHResult", "DwellRow", "DwellTable",
@@ -176,7 +176,7 @@ class DwellCertifyResult:
     Attributes
     ----------
     verdict : Verdict
-        CERTIFIED (a checked :class:`~lmicons.dwell.DwellCertificate`), DISPROVED (a checked
+        CERTIFIED (a checked :class:`~lmicons.proofs.dwell.DwellCertificate`), DISPROVED (a checked
         dwell-respecting counterexample) or INCONCLUSIVE.
     dwell : Dwell
     h : float

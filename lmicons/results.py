@@ -8,8 +8,8 @@
   :class:`FalsifyResult` - small frozen dataclasses with the status, the numbers and the
   evidence; they print well and serialize to JSON (``to_dict``).
 
-The proofs they carry are their own kinds: :mod:`lmicons.quadratic` (certificates) and
-:mod:`lmicons.counterexample` (switching cycles).
+The proofs they carry are their own kinds: :mod:`lmicons.proofs.quadratic` (certificates) and
+:mod:`lmicons.proofs.counterexample` (switching cycles).
 """
 
 from __future__ import annotations
@@ -18,15 +18,15 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any
 
-from .cycles import CycleCheck, cycle_str, step_to_list
-from .exact import fraction_str
-from .jsonio import json_float
+from .counterexamples.cycles import CycleCheck, cycle_str, step_to_list
+from .proofs.exact import fraction_str
+from .proofs.jsonio import json_float
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .counterexample import Counterexample
-    from .polynomial import PolynomialCertificate
-    from .quadratic import Certificate
-    from .verify import CheckResult
+    from .proofs.counterexample import Counterexample
+    from .proofs.polynomial import PolynomialCertificate
+    from .proofs.quadratic import Certificate
+    from .proofs.verify import CheckResult
 
 # the shared vocabulary and the results of the searches live in their own modules
 from .searchresults import RUNG_NAMES, DecayRateResult, DegreeStep, LadderStep, MaxHResult
@@ -64,8 +64,8 @@ class CertifyResult:
     sector : Sector or None
         For the nonlinear protocol (``certify(..., sector=)``): the class of couplings the
         claim is about; ``certificate`` is then a
-        :class:`~lmicons.sector_certificate.SectorCertificate` and ``counterexample`` a
-        :class:`~lmicons.sector_certificate.SectorCounterexample`. None for the linear
+        :class:`~lmicons.proofs.sector.SectorCertificate` and ``counterexample`` a
+        :class:`~lmicons.proofs.sector.SectorCounterexample`. None for the linear
         protocol.
     time_limited : bool
         An explicit ``time_limit`` cut a search (see :class:`MaxHResult`).

@@ -13,16 +13,16 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from .cycles import cycle_str
-from .exact import decimal_str, fraction_str
-from .jsonio import json_float
+from .counterexamples.cycles import cycle_str
+from .proofs.exact import decimal_str, fraction_str
+from .proofs.jsonio import json_float
 from .verdicts import Disproof, SearchStep, Verdict, _sector_dict, _sector_text
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .counterexample import Counterexample
-    from .polynomial import PolynomialCertificate
-    from .quadratic import Certificate
-    from .verify import CheckResult
+    from .proofs.counterexample import Counterexample
+    from .proofs.polynomial import PolynomialCertificate
+    from .proofs.quadratic import Certificate
+    from .proofs.verify import CheckResult
 
 __all__ = ["RUNG_NAMES", "LadderStep", "DegreeStep", "MaxHResult", "DecayRateResult"]
 

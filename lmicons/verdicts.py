@@ -15,7 +15,7 @@ import enum
 from dataclasses import dataclass
 from typing import Any
 
-from .jsonio import json_float
+from .proofs.jsonio import json_float
 
 __all__ = ["Verdict", "Disproof", "SearchStep"]
 
@@ -46,7 +46,8 @@ def _sector_dict(sector: Any) -> dict[str, str] | None:
 
 
 def _sector_text(sector: Any) -> str:
-    """The heading suffix of a result for a sector of couplings (see :mod:`lmicons.sector`)."""
+    """The heading suffix of a result for a sector of couplings (see
+    :mod:`lmicons.model.sector`)."""
     return "" if sector is None else f", every coupling f in the sector {sector}"
 
 

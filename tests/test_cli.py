@@ -1,4 +1,4 @@
-"""The lmicons command (lmicons.cli.main): exit codes, --json output, files, errors."""
+"""The lmicons command (lmicons.cli.commands.main): exit codes, --json output, files, errors."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 from conftest import EXAMPLES, LARGE_EXAMPLES, undirected_h_star
 
 import lmicons
-from lmicons.cli import main
+from lmicons.cli.commands import main
 
 
 def run(*argv):
@@ -404,7 +404,7 @@ def test_console_script_runs():
     assert "paper-example-1" in proc.stdout
 
 
-@pytest.mark.parametrize("module", ["lmicons.cli", "lmicons"])
+@pytest.mark.parametrize("module", ["lmicons.cli.commands", "lmicons"])
 def test_module_main_is_the_cli(module):
     """python -m lmicons(.cli) behaves like the console script (unknown example: exit 2)."""
     proc = subprocess.run([sys.executable, "-m", module, "certify", "nope", "--h", "1"],

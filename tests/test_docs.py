@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 import lmicons
-from lmicons.cli import build_parser
+from lmicons.cli.commands import build_parser
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"

@@ -27,9 +27,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lmicons
-from lmicons.dwell import DWELL_FORMAT, DwellCertificate, from_cqlf, from_path_complete
-from lmicons.dwellcheck import ball_positive_definite, interval_positive, verify_dwell
-from lmicons.dwellmodel import (
+from lmicons.errors import ArgumentError
+from lmicons.model.dwell import (
     Dwell,
     as_dwell,
     cycle_dwell_violation,
@@ -37,8 +36,9 @@ from lmicons.dwellmodel import (
     runs_of,
     schedule_dwell_violation,
 )
-from lmicons.errors import ArgumentError
-from lmicons.exact import fmpq_matrix
+from lmicons.proofs.dwell import DWELL_FORMAT, DwellCertificate, from_cqlf, from_path_complete
+from lmicons.proofs.dwellcheck import ball_positive_definite, interval_positive, verify_dwell
+from lmicons.proofs.exact import fmpq_matrix
 
 PAIR = "directed-switching-pair"
 
@@ -404,7 +404,7 @@ def _node_values(cert, steps, y0):
     DT run before a CT block), floating point, rational basis."""
     gs, h = cert.graph_set, float(cert.h)
     lr = {g: np.array([[float(x.p) / float(x.q) for x in row] for row in L.tolist()])
-          for g, L in zip(gs.graph_names, lmicons.subspace.rational_reduced(gs),
+          for g, L in zip(gs.graph_names, lmicons.model.subspace.rational_reduced(gs),
                           strict=True)}
     P = [np.array([[float(v) for v in r] for r in M]) for M in cert.pieces]
     nodes = [tuple(w) for w in dwell_graph(gs.graph_names, cert.dwell, cert.variant).nodes]
@@ -478,7 +478,7 @@ def test_undirected_sets_reach_h_nec_for_every_dwell():
 
 
 def test_a_study_passes_dwell_through(tmp_path):
-    from lmicons.sweep import run_task
+    from lmicons.studies.sweep import run_task
 
     p = tmp_path / "s.yaml"
     p.write_text("name: dw\ntask: max-h\noptions: {dwell: 2, rtol: 1.0e-4, "
@@ -500,7 +500,7 @@ def test_dwell_counterexample_file_and_tampering(pair, searched, tmp_path):
     d = json.loads(f.read_text())
     assert d["format"] == "lmicons-dwell-counterexample/1"
     # independent: numpy sees rho >= 1 for the cycle, and its cyclic runs are >= K
-    T = lmicons.cycles.transition_matrix(pair, cex.h, cex.cycle)
+    T = lmicons.counterexamples.cycles.transition_matrix(pair, cex.h, cex.cycle)
     assert max(abs(np.linalg.eigvals(T))) >= 1 - 1e-12
     assert all(a >= 2 for _, _, a in runs_oracle(list(cex.cycle), True))
     for path, value in [(("dwell", "K"), 5), (("h",), "4/5"),
@@ -540,7 +540,7 @@ def test_simulate_with_dwell(pair):
 def test_cli_dwell(tmp_path):
     import io
 
-    from lmicons.cli import main
+    from lmicons.cli.commands import main
 
     out, err = io.StringIO(), io.StringIO()
     f = tmp_path / "c.json"
@@ -593,7 +593,7 @@ def test_plot_dwell(pair, searched):
 def _brute_rho(gs, h: float, K: int, max_runs: int) -> float:
     """numpy: the largest spectral radius over DT cycles of up to max_runs runs, each of
     K..K+1 steps, consecutive runs of different graphs (read cyclically)."""
-    L = list(lmicons.subspace.orthonormal_reduced(gs))
+    L = list(lmicons.model.subspace.orthonormal_reduced(gs))
     k = L[0].shape[0]
     m = len(L)
     powers = [[np.linalg.matrix_power(np.eye(k) - h * Ls, j) for j in (K, K + 1)] for Ls in L]

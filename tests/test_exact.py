@@ -14,7 +14,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from lmicons import ArgumentError
-from lmicons.exact import (
+from lmicons.proofs.exact import (
     charpoly,
     dyadic_symmetric_matrix,
     float_above,

@@ -9,7 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lmicons.exact_linalg import (
+from lmicons.proofs.exact_linalg import (
     _congruence_dominance,
     _dominant,
     _integer_congruence,
@@ -103,8 +103,8 @@ def test_similarity_enclosures_contain_the_exact_roots():
     discs: each box holds exactly one root of the exact characteristic polynomial (FLINT's
     certified isolation, the independent oracle), and the boxes are disjoint."""
     from lmicons import GraphSet
-    from lmicons.exact import charpoly, root_enclosures
-    from lmicons.subspace import _similarity_enclosures, rational_reduced
+    from lmicons.model.subspace import _similarity_enclosures, rational_reduced
+    from lmicons.proofs.exact import charpoly, root_enclosures
 
     rng = np.random.default_rng(7)
     n = 64
@@ -128,7 +128,7 @@ def test_similarity_enclosures_never_separate_roots_closer_than_floats_can_see()
     diagonal): the float screen cannot tell the discs apart, so no enclosures are returned
     (the caller falls back to exact root isolation); with the same roots 1/10 apart every box
     holds exactly its own root."""
-    from lmicons.subspace import _similarity_enclosures
+    from lmicons.model.subspace import _similarity_enclosures
 
     k = 62
     for gap, separated in ((Fraction(1, 10**20), False), (Fraction(1, 10), True)):

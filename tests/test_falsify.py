@@ -1,4 +1,5 @@
-"""Counterexample search (lmicons.falsify) and the rigorous cycle check (lmicons.cycles).
+"""Counterexample search (lmicons.counterexamples.falsify) and the rigorous cycle check
+(lmicons.counterexamples.cycles).
 
 Oracles used here and built by the tests themselves:
 
@@ -9,7 +10,7 @@ Oracles used here and built by the tests themselves:
   |t| < 1 + d), exact, with Fractions;
 * exact DT transition matrices prod (I - h Lrat_s) over the rationals (python-flint
   ``fmpq_mat``), built from the exact Laplacians in the basis y_i = x_i - x_n, decided by
-  Schur-Cohn (``lmicons.exact.is_schur_stable``) on their characteristic polynomial;
+  Schur-Cohn (``lmicons.proofs.exact.is_schur_stable``) on their characteristic polynomial;
 * floating-point transition matrices in an orthonormal basis of the disagreement subspace
   (QR, not lmicons' Helmert basis) with ``scipy.linalg.expm`` for CT flows;
 * brute force over every product of short length (numpy).
@@ -48,8 +49,8 @@ from lmicons import (
     find_growing_product,
     smallest_falsified_h,
 )
-from lmicons.disproof import h_nec_upper
-from lmicons.exact import fraction_str, is_schur_stable
+from lmicons.counterexamples.disproof import h_nec_upper
+from lmicons.proofs.exact import fraction_str, is_schur_stable
 
 PHI = (1 + math.sqrt(5)) / 2
 A_GOLD = np.array([[1.0, 1.0], [0.0, 1.0]])

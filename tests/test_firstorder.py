@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 import lmicons
-from lmicons.exact import round_up
-from lmicons.falsify import smallest_falsified_h
-from lmicons.firstorder import FirstOrderCQLF, default_budget, make_cqlf_problem
-from lmicons.lmi import CQLFProblem
-from lmicons.search import own_h, prove_no_cqlf
-from lmicons.subspace import orthonormal_reduced
-from lmicons.verify import verify_no_cqlf
+from lmicons.counterexamples.falsify import smallest_falsified_h
+from lmicons.model.subspace import orthonormal_reduced
+from lmicons.proofs.exact import round_up
+from lmicons.proofs.verify import verify_no_cqlf
+from lmicons.search.maxh import own_h, prove_no_cqlf
+from lmicons.solvers.firstorder import FirstOrderCQLF, default_budget, make_cqlf_problem
+from lmicons.solvers.lmi import CQLFProblem
 
 
 def ring_with_chords(n: int, chords, copies: int = 3, seed: int = 0) -> lmicons.GraphSet:
@@ -105,7 +105,7 @@ def test_dual_search_certificate_is_exact_and_tamper_evident(chords8, brackets):
     assert H is not None and res.valid
     assert float(H) >= ip.h_lo            # never below a certified CQLF
     # the factors that were proved, rebuilt the same way
-    from lmicons.subspace import helmert_basis
+    from lmicons.model.subspace import helmert_basis
     Minv = np.linalg.inv(helmert_basis(chords8.n)[:, :chords8.n - 1])
     factors = []
     for Z in d.duals:

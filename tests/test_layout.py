@@ -147,8 +147,8 @@ def test_every_subpackage_is_installed():
 
 
 def test_the_linear_sector_table_agrees_with_the_registry():
-    from lmicons.certificate import KINDS
-    from lmicons.linear_sector import _LINEAR_FORMATS, LINEAR_KINDS
+    from lmicons.proofs.linear_sector import _LINEAR_FORMATS, LINEAR_KINDS
+    from lmicons.proofs.registry import KINDS
 
     assert set(_LINEAR_FORMATS.values()) == set(LINEAR_KINDS)
     for fmt, kind in _LINEAR_FORMATS.items():

@@ -15,9 +15,9 @@ from conftest import is_pd_sylvester, lrat_exact, mat_mul, transpose
 
 import lmicons
 from lmicons import Verdict
-from lmicons.search import dual_h_bound, prove_no_cqlf
-from lmicons.subspace import orthonormal_reduced
-from lmicons.verify import verify_lmis, verify_no_cqlf
+from lmicons.model.subspace import orthonormal_reduced
+from lmicons.proofs.verify import verify_lmis, verify_no_cqlf
+from lmicons.search.maxh import dual_h_bound, prove_no_cqlf
 
 RTOL = 1e-6
 
@@ -98,7 +98,7 @@ def test_prove_no_cqlf_from_solver_duals_bounds_certify():
     certify() a little below the certified h_lo succeeds: the two proofs are consistent."""
     gs = lmicons.GraphSet.example("directed-switching-pair")
     r = lmicons.max_certified_h(gs, degree=2)
-    prob = lmicons.lmi.CQLFProblem(list(orthonormal_reduced(gs)), ct=False, dt=True)
+    prob = lmicons.solvers.lmi.CQLFProblem(list(orthonormal_reduced(gs)), ct=False, dt=True)
     out = prob.solve(h=r.h_lo * 1.001, p_margin=False)
     assert out.accurate and out.margin < 0
     bound = dual_h_bound(out.dt_duals, list(orthonormal_reduced(gs)))

@@ -30,8 +30,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lmicons
-from lmicons.firstorder import FirstOrderCQLF, _Smoother
-from lmicons.pathcomplete import (
+from lmicons.model.subspace import orthonormal_reduced
+from lmicons.proofs.pathcomplete import (
     LabelledGraph,
     PathCompleteCertificate,
     de_bruijn,
@@ -39,14 +39,14 @@ from lmicons.pathcomplete import (
     path_completeness,
     verify_path_complete,
 )
-from lmicons.pcfirstorder import FirstOrderPathComplete
-from lmicons.pclmi import PathCompleteProblem
-from lmicons.pcsearch import (
+from lmicons.search.pathcomplete import (
     certify_path_complete,
     max_h_path_complete,
     min_kappa_path_complete,
 )
-from lmicons.subspace import orthonormal_reduced
+from lmicons.solvers.firstorder import FirstOrderCQLF, _Smoother
+from lmicons.solvers.pcfirstorder import FirstOrderPathComplete
+from lmicons.solvers.pclmi import PathCompleteProblem
 
 #: h_fals of directed-switching-pair: the checked counterexample in proofs/
 PAIR_FALS = Fraction(806117282263, 10**12)

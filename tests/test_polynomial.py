@@ -24,8 +24,8 @@ from hypothesis import strategies as st
 
 import lmicons
 from lmicons import CertificateError, GraphSet, Verdict
-from lmicons.cli import main
-from lmicons.lift import (
+from lmicons.cli.commands import main
+from lmicons.proofs.lift import (
     coefficient_matrix,
     lift,
     lift_derivation,
@@ -36,7 +36,7 @@ from lmicons.lift import (
     power_gram,
     project_gram,
 )
-from lmicons.polynomial import PolynomialCertificate
+from lmicons.proofs.polynomial import PolynomialCertificate
 
 
 def mono_vector(y: np.ndarray, d: int) -> np.ndarray:
@@ -121,7 +121,7 @@ def test_gram_coefficients_and_exact_projection(N, d, seed):
     Gq = flint.fmpq_mat([[int(v) for v in r] for r in G])
     target = [flint.fmpq(int(v)) + flint.fmpq(1, 3) for v in c]
     P = project_gram(Gq, target, N, d)
-    from lmicons.lift import gram_coefficients
+    from lmicons.proofs.lift import gram_coefficients
 
     assert gram_coefficients(P, N, d) == target
     assert P.transpose() == P
@@ -262,7 +262,7 @@ def test_the_positive_definiteness_checks_decide_where_the_identities_hold(quart
     """Tampered files whose every coefficient identity still holds (all matrices negated; a
     Gram matrix moved along its null space until indefinite) are rejected by the exact PD
     tests themselves, with the failing matrix named."""
-    from lmicons.polynomial import PolynomialCertificate
+    from lmicons.proofs.polynomial import PolynomialCertificate
 
     first = quartic_cert.conditions[0]
     expect = {"negate-all": {"V: P > 0"} | {f"{c.mode} {c.graph}: G > 0"
@@ -281,7 +281,7 @@ def test_a_rate_claim_needs_the_ct_conditions():
     """With kappa < 1 (and rho_c = 0) the claimed decay needs V non-increasing along the CT
     flows: a file without its CT conditions is rejected (by lmicons and independently);
     with kappa = 1 (consensus only) the DT conditions suffice (step 4 of proofs/README.md)."""
-    from lmicons.polynomial import PolynomialCertificate
+    from lmicons.proofs.polynomial import PolynomialCertificate
 
     r = lmicons.certify(GraphSet.example("directed-switching-pair"), "0.7", kappa="0.9",
                         degree=4)
@@ -296,7 +296,7 @@ def test_a_rate_claim_needs_the_ct_conditions():
 
 def test_verifier_rejects_wrong_monomial_order(quartic_cert):
     """verify_polynomial with a permuted monomial list is invalid (order is part of P)."""
-    from lmicons.polynomial import verify_polynomial
+    from lmicons.proofs.polynomial import verify_polynomial
 
     c = quartic_cert
     mons = list(c.monomials)
@@ -313,7 +313,7 @@ def test_rate_certificate_needs_ct_conditions():
     assert independent_check_polynomial(r.certificate)
     d = r.certificate.to_dict()
     d["conditions"] = [c for c in d["conditions"] if c["mode"] == "DT"]
-    from lmicons.polynomial import PolynomialCertificate as PC
+    from lmicons.proofs.polynomial import PolynomialCertificate as PC
 
     res = PC.from_dict(d).check()
     assert not res.valid and "missing" in res.reason
@@ -528,9 +528,9 @@ def test_the_square_of_a_cqlf_is_an_exact_quartic_certificate(switching_pair_max
     certificate where V is one (here 1% below its limit, so that the 52-bit rounding keeps a
     margin), with the plain-lift Gram matrices (null parts zero), proved by the exact rounding
     path and by the independent check."""
-    from lmicons.polylmi import PolySolveOutcome
-    from lmicons.polysearch import DegreeSetup
-    from lmicons.subspace import rational_to_orth
+    from lmicons.model.subspace import rational_to_orth
+    from lmicons.search.polynomial import DegreeSetup
+    from lmicons.solvers.polylmi import PolySolveOutcome
 
     cert = switching_pair_max_h.certificate
     gs = cert.graph_set

@@ -24,16 +24,16 @@ import scipy.optimize
 from conftest import fraction_polytope_oracle, lrat_exact, switching_products_spectral_radius
 
 import lmicons
-from lmicons.cli import main
+from lmicons.cli.commands import main
 from lmicons.errors import ArgumentError
-from lmicons.invariant_polytope import (
+from lmicons.proofs.polytope import PolytopeCertificate
+from lmicons.search.invariant_polytope import (
     build_polytope,
     cycle_crossing,
     leading_eigenvalue,
     polytope_certificate,
 )
-from lmicons.polytope import PolytopeCertificate
-from lmicons.polytope_search import max_h_polytope
+from lmicons.search.polytope import max_h_polytope
 
 # the 16-step cycle of issue 16, first step first: G1^8 G2^2 G1 G2^5
 PAIR_CYCLE = [("DT", "G1")] * 8 + [("DT", "G2")] * 2 + [("DT", "G1")] + [("DT", "G2")] * 5

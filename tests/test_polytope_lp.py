@@ -1,4 +1,4 @@
-"""The polytope-norm LP engine (lmicons.polytope_lp) against SciPy's HiGHS from scratch.
+"""The polytope-norm LP engine (lmicons.solvers.polytope_lp) against SciPy's HiGHS from scratch.
 
 The oracle is ``scipy.optimize.linprog`` on ``min sum (c+ + c-) : V (c+ - c-) = w``, written
 here (not lmicons' own wrapper). Every answer of :class:`AbscoNorm` must agree with it on the
@@ -17,7 +17,7 @@ import scipy.optimize
 from hypothesis import given
 from hypothesis import strategies as st
 
-from lmicons.polytope_lp import AbscoNorm
+from lmicons.solvers.polytope_lp import AbscoNorm
 
 
 def _oracle(V: np.ndarray, w: np.ndarray) -> float:

@@ -24,8 +24,8 @@ from conftest import (
 from hypothesis import given, settings
 
 import lmicons
-from lmicons.exact import float_above, float_below
-from lmicons.ladder import kind_of
+from lmicons.proofs.exact import float_above, float_below
+from lmicons.search.ladder import kind_of
 
 
 def _cycle_radius(spec, cycle, h: float) -> float:
@@ -130,8 +130,8 @@ def test_certify_says_time_limited_whatever_the_verdict(monkeypatch):
     no limit left to cut it and disproves h = 0.8059 on the pair (h_fals = 0.80586)."""
     import math
 
-    import lmicons.decide as decide
-    from lmicons.work import Deadline
+    import lmicons.search.certify as decide
+    from lmicons.solvers.work import Deadline
 
     made: list[Deadline] = []
 

@@ -39,8 +39,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lmicons
-from lmicons.pathcomplete import lift_certificate
-from lmicons.pcsearch import certify_path_complete, max_h_path_complete, min_kappa_path_complete
+from lmicons.proofs.pathcomplete import lift_certificate
+from lmicons.search.pathcomplete import (
+    certify_path_complete,
+    max_h_path_complete,
+    min_kappa_path_complete,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -217,7 +221,7 @@ def test_random_certificates_pass_the_fraction_oracle(tmp_path_factory, spec, or
     if not r.certified:
         return
     c = r.certificate
-    assert r.h_lo == lmicons.exact.float_below(c.h) and float(c.h) < nec
+    assert r.h_lo == lmicons.proofs.exact.float_below(c.h) and float(c.h) < nec
     d = _as_file(c)
     tmp = tmp_path_factory.mktemp("pc")
     assert fraction_check_pc(d) and _lmicons_check(d, tmp)
@@ -345,8 +349,8 @@ def test_time_limit_reaches_the_path_complete_rungs(monkeypatch):
     call is captured and expired by the progress callback)."""
     import math
 
-    import lmicons.search as search
-    from lmicons.work import Deadline
+    import lmicons.search.maxh as search
+    from lmicons.solvers.work import Deadline
 
     made: list[Deadline] = []
 
@@ -372,7 +376,7 @@ def test_time_limit_reaches_the_path_complete_rungs(monkeypatch):
     rungs = [st for st in r.ladder if st.kind == "path-complete"]
     assert sum(st.solves for st in rungs) <= 4
     if r.certificate is not None:
-        assert r.certificate.check().valid and r.h_lo == lmicons.exact.float_below(
+        assert r.certificate.check().valid and r.h_lo == lmicons.proofs.exact.float_below(
             r.certificate.h)
 
 
@@ -380,8 +384,8 @@ def test_time_limit_reaches_certify_s_path_complete_rungs(monkeypatch):
     """The same for certify(): once the limit has passed, no further path-complete solve."""
     import math
 
-    import lmicons.decide as decide
-    from lmicons.work import Deadline
+    import lmicons.search.certify as decide
+    from lmicons.solvers.work import Deadline
 
     made: list[Deadline] = []
 
@@ -434,7 +438,7 @@ def test_min_kappa_stops_at_the_deadline():
     it has passed, no further solve."""
     import math
 
-    from lmicons.work import Deadline
+    from lmicons.solvers.work import Deadline
 
     d = Deadline(3600)
     solves = []

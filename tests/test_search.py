@@ -20,7 +20,7 @@ from conftest import (
 
 import lmicons
 from lmicons import ArgumentError, GraphSet, Verdict, max_certified_h, max_decay_rate
-from lmicons.verify import verify_lmis
+from lmicons.proofs.verify import verify_lmis
 
 RTOL = 1e-6
 
@@ -274,7 +274,7 @@ def assert_rates_equal_closed_form(r, laplacians, h):
     alpha = min(rho, -0.5 * math.log(kap))
     assert r.alpha <= alpha * (1 + 1e-12)
     assert r.alpha == pytest.approx(alpha, rel=1e-6)
-    hq = lmicons.exact.to_fraction(h)
+    hq = lmicons.proofs.exact.to_fraction(h)
     for cert in (r.certificate, r.rho_c_certificate, r.kappa_certificate):
         assert_valid_certificate(cert)
         assert cert.h == hq

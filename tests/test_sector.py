@@ -34,8 +34,8 @@ from hypothesis import strategies as st
 
 import lmicons
 from lmicons import ArgumentError, Sector, Verdict
-from lmicons.cli import main
-from lmicons.exact import float_above, float_below, fraction_str
+from lmicons.cli.commands import main
+from lmicons.proofs.exact import float_above, float_below, fraction_str
 
 HALF = Sector("1/2", 1)
 
@@ -163,7 +163,7 @@ def test_bad_sector_text(text):
         Sector.parse(text)
 
 
-@pytest.mark.parametrize("name", sorted(lmicons.sector.COUPLINGS))
+@pytest.mark.parametrize("name", sorted(lmicons.model.sector.COUPLINGS))
 def test_builtin_couplings_are_odd_and_in_the_sector(name):
     """Every built-in coupling is odd, zero only at 0, and within the sector (numpy grid)."""
     s = Sector("0.3", "1.7")
@@ -185,7 +185,7 @@ def test_edge_form_reproduces_the_laplacian(spec):
     """H C = -L (numpy), and the rational Hr, Cr are E H R and C R in y_i = x_i - x_n."""
     gs = spec.graph_set()
     n = gs.n
-    for ef, L in zip(lmicons.sector.edge_forms(gs), spec.laplacians(), strict=True):
+    for ef, L in zip(lmicons.model.sector.edge_forms(gs), spec.laplacians(), strict=True):
         assert np.allclose(ef.H() @ ef.C(), -L)
         Cr, Hr = ef.rational()
         Er = np.hstack([np.eye(n - 1), -np.ones((n - 1, 1))])
@@ -326,7 +326,7 @@ def _forged_wrappers(tmp_path):
     numpy's spectrum of I - h L says so): a checked counterexample at 7/10, and a valid sector
     certificate of [1/4, 1/2] at 1 (it proves the gains 1/4..1/2, i.e. the linear system at
     h' <= 1/2, nothing about f(z) = z at 1)."""
-    from lmicons.linear_sector import LinearSectorCertificate
+    from lmicons.proofs.linear_sector import LinearSectorCertificate
 
     gs = lmicons.GraphSet.example("path-3")
     for h in (Fraction(7, 10), Fraction(1)):      # the claims are false (independent oracle)
@@ -358,8 +358,8 @@ def _fast_wrappers():
     """Linear-sector wrappers (gain 2) around a stochastic certificate of the chain-and-ring
     set and the hand-built polytope certificate of path-3 (I - Lrat/2 maps e_1, e_2, e_1 + e_2
     into absco / 2), through protocol.wrap_certificate."""
-    from lmicons.polytope import PolytopeCertificate
-    from lmicons.protocol import wrap_certificate
+    from lmicons.proofs.polytope import PolytopeCertificate
+    from lmicons.search.protocol import wrap_certificate
 
     F = Fraction
     n = 6

@@ -1,4 +1,4 @@
-"""Simulation of the switched system (lmicons.simulate) and its figures (lmicons.plot).
+"""Simulation of the switched system (lmicons.simulate) and its figures (lmicons.simulation.plot).
 
 Oracles are independent of the code under test: exact rational products of the DT maps
 (python-flint ``fmpq_mat``), python-control's ``initial_response`` for the CT modes, the
@@ -25,8 +25,8 @@ from hypothesis import strategies as st
 
 import lmicons
 from lmicons.errors import ArgumentError, DimensionError
-from lmicons.plot import panel_count, plot_simulation
-from lmicons.simulate import Schedule, Segment, SimulationResult, simulate
+from lmicons.simulation.plot import panel_count, plot_simulation
+from lmicons.simulation.simulate import Schedule, Segment, SimulationResult, simulate
 
 #: Examples with a spanning tree in every graph (consensus holds for small h).
 CONNECTED = ("directed-ring-6", "directed-switching-pair", "leader-chain-4",

@@ -1,4 +1,5 @@
-"""The spectrum-maximizing cycle search (lmicons.smp) and h_fals as its crossing (lmicons.hfals).
+"""The spectrum-maximizing cycle search (lmicons.counterexamples.smp) and h_fals as its crossing
+(lmicons.counterexamples.hfals).
 
 Oracles built here, independent of lmicons:
 
@@ -32,8 +33,8 @@ from hypothesis import strategies as st
 
 import lmicons
 from lmicons import ArgumentError, GraphSet
-from lmicons.bestcycle import BestCycle, best_cycle
-from lmicons.smp import _class_codes, max_growth_product, product_budget
+from lmicons.counterexamples.bestcycle import BestCycle, best_cycle
+from lmicons.counterexamples.smp import _class_codes, max_growth_product, product_budget
 
 PAIR_CROSSING = 0.8058592      # G1^8 G2^2 G1 G2^5 (issue 16, brute force over 17 steps)
 PAIR_POLYTOPE = 0.8057787      # an invariant polytope shows JSR < 1 there (issue 16, float)

@@ -28,8 +28,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import lmicons
-from lmicons.cli import main
-from lmicons.stochastic import (
+from lmicons.cli.commands import main
+from lmicons.proofs.stochastic import (
     StochasticCertificate,
     max_in_degree,
     stochastic_certificate,

@@ -1,4 +1,5 @@
-"""Study files and the generated graph-set families (lmicons.study, lmicons.families)."""
+"""Study files and the generated graph-set families (lmicons.studies.study,
+lmicons.model.families)."""
 
 from __future__ import annotations
 
@@ -17,8 +18,8 @@ from hypothesis import strategies as st
 
 import lmicons
 from lmicons import ArgumentError, GraphSet, StudyError, load_study, random_graph_set
-from lmicons.cli import main
-from lmicons.study import TASKS, row_id
+from lmicons.cli.commands import main
+from lmicons.studies.study import TASKS, row_id
 
 FAMILIES = ("random-directed", "random-undirected", "relabelled-copies")
 
@@ -26,7 +27,7 @@ FAMILIES = ("random-directed", "random-undirected", "relabelled-copies")
 # ---------------------------------------------------------------------------- an oracle
 def documented_stream_graph(family, n, p, weights, seed, s, directed):
     """The first draw of graph stream ``s`` with a spanning tree, re-implemented from the
-    specification in the lmicons.families docstring (hashlib and Fractions only)."""
+    specification in the lmicons.model.families docstring (hashlib and Fractions only)."""
     key = json.dumps(["lmicons-graph/1", family, n, _fs(p), [_fs(w) for w in weights], seed,
                       s], separators=(",", ":")).encode()
     words = []

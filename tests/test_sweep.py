@@ -1,7 +1,7 @@
 """lmicons sweep: a study on a Dask LocalCluster of 2 worker processes, faults and resume.
 
 One module-scoped cluster (2 worker processes, loopback only, no dashboard) carries the
-test hooks of lmicons.sweep_worker.TEST_HOOK in its workers' environment: the first task kills its
+test hooks of lmicons.studies.worker.TEST_HOOK in its workers' environment: the first task kills its
 worker process once (the scheduler must run it again), one graph set's task raises, and every
 task start is traced to a file, so the tests can count what was computed.
 """
@@ -25,12 +25,12 @@ import pytest
 
 import lmicons
 from lmicons import GraphSet, SweepError, random_graph_set, read_table, run_sweep
-from lmicons.cli import main
-from lmicons.exact import float_below, fraction_str
-from lmicons.sweep import _record
-from lmicons.sweep_table import COLUMNS, _RowLog, verify_sweep
-from lmicons.sweep_verify import FILE_COLUMNS, SHA_COLUMNS
-from lmicons.sweep_worker import TEST_HOOK, _rebuild
+from lmicons.cli.commands import main
+from lmicons.proofs.exact import float_below, fraction_str
+from lmicons.studies.sweep import _record
+from lmicons.studies.sweep_verify import FILE_COLUMNS, SHA_COLUMNS
+from lmicons.studies.table import COLUMNS, _RowLog, verify_sweep
+from lmicons.studies.worker import TEST_HOOK, _rebuild
 
 distributed = pytest.importorskip("distributed")
 
@@ -464,7 +464,7 @@ def test_trust_problems_each_cheap_check(tmp_path):
     certificate. A row that passes them all has no problem."""
     import hashlib
 
-    from lmicons.sweep_verify import LEGACY, trust_problems
+    from lmicons.studies.sweep_verify import LEGACY, trust_problems
 
     (tmp_path / "certificates").mkdir()
     blob = b'{"h": "1/2"}\n'
@@ -565,10 +565,10 @@ def test_verify_a_linear_sector_wrapper_is_a_sector_file(tmp_path):
     and the second passes (rows built by hand, verify_row directly)."""
     import numpy as np
 
-    from lmicons.linear_sector import LinearSectorCertificate
-    from lmicons.polytope import PolytopeCertificate
-    from lmicons.study import row_id
-    from lmicons.sweep_verify import sha256_file, verify_row
+    from lmicons.proofs.linear_sector import LinearSectorCertificate
+    from lmicons.proofs.polytope import PolytopeCertificate
+    from lmicons.studies.study import row_id
+    from lmicons.studies.sweep_verify import sha256_file, verify_row
 
     F = Fraction
     gs = GraphSet.example("path-3")
@@ -632,7 +632,7 @@ def test_interrupted_and_killed_sweeps_resume_with_every_row_exactly_once(tmp_pa
     out = tmp_path / "out"
     log = out / "rows.jsonl"
     env = dict(os.environ, PYTHONPATH=str(ROOT), **{TEST_HOOK: json.dumps({"delay": 0.25})})
-    cmd = [sys.executable, "-m", "lmicons.cli", "sweep", str(tmp_path / "kill.yaml"),
+    cmd = [sys.executable, "-m", "lmicons.cli.commands", "sweep", str(tmp_path / "kill.yaml"),
            "--out", str(out), "--workers", "1", "--memory-limit", "2GiB"]
 
     p = subprocess.Popen(cmd, env=env, start_new_session=True, preexec_fn=_terminal_sigint,

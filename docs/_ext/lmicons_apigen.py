@@ -18,18 +18,18 @@ import lmicons
 
 #: Section heading -> the modules whose public names it lists, in page order.
 SECTIONS: dict[str, tuple[str, ...]] = {
-    "Graph sets": ("lmicons.graphs", "lmicons.graphinput"),
-    "The questions": ("lmicons.decide", "lmicons.search", "lmicons.falsify"),
+    "Graph sets": ("lmicons.model.graphs", "lmicons.model.graphinput"),
+    "The questions": ("lmicons.search.certify", "lmicons.search.maxh", "lmicons.counterexamples.falsify"),
     "Results": ("lmicons.results", "lmicons.verdicts", "lmicons.searchresults"),
     "Proof files and exact checks": (
-        "lmicons.certificate", "lmicons.quadratic", "lmicons.polynomial",
-        "lmicons.counterexample", "lmicons.verify", "lmicons.cycles",
+        "lmicons.proofs.registry", "lmicons.proofs.quadratic", "lmicons.proofs.polynomial",
+        "lmicons.proofs.counterexample", "lmicons.proofs.verify", "lmicons.counterexamples.cycles",
     ),
-    "The nonlinear protocol": ("lmicons.sector", "lmicons.sector_certificate"),
-    "Simulation and figures": ("lmicons.simulate", "lmicons.trajectory", "lmicons.schedule",
-                               "lmicons.plot"),
-    "The paper's bounds": ("lmicons.bounds",),
-    "Run a study on Dask": ("lmicons.sweep", "lmicons.sweep_table"),
+    "The nonlinear protocol": ("lmicons.model.sector", "lmicons.proofs.sector"),
+    "Simulation and figures": ("lmicons.simulation.simulate", "lmicons.simulation.trajectory", "lmicons.simulation.schedule",
+                               "lmicons.simulation.plot"),
+    "The paper's bounds": ("lmicons.model.bounds",),
+    "Run a study on Dask": ("lmicons.studies.sweep", "lmicons.studies.table"),
     "Errors and warnings": ("lmicons.errors",),
 }
 

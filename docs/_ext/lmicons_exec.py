@@ -8,7 +8,7 @@ Three pieces, for MyST (or reST) pages:
     ``:output: markdown`` (parse what it printed as MyST, e.g. a table built from
     benchmarks/results/*.json).
 ``lmicons-cli`` (directive)
-    Runs each line as an ``lmicons`` command (``lmicons.cli.main``, in-process) and shows
+    Runs each line as an ``lmicons`` command (``lmicons.cli.commands.main``, in-process) and shows
     ``$ command`` and its output. A trailing ``| tail -N`` or ``| head -N`` is applied to the
     output. Exit codes 0, 1 and 3 (certified, disproved, inconclusive) are answers; any other
     fails the build unless listed in ``:exit-codes:``. ``:stderr:`` also shows stderr.
@@ -55,7 +55,7 @@ _STATE: dict[str, Path] = {}
 def _namespace(docname: str) -> dict[str, Any]:
     ns = _NAMESPACES.get(docname)
     if ns is None:
-        from lmicons.exact import decimal_str
+        from lmicons.proofs.exact import decimal_str
 
         ns = _NAMESPACES[docname] = {
             "__name__": f"lmicons_docs.{docname}",
@@ -148,7 +148,7 @@ class CliDirective(SphinxDirective):
     }
 
     def run(self) -> list[nodes.Node]:
-        from lmicons.cli import main
+        from lmicons.cli.commands import main
 
         allowed = {0, 1, 3}
         if "exit-codes" in self.options:
@@ -211,7 +211,7 @@ def _resolve_public_name(app: Sphinx, env: Any, node: nodes.Element,
     """Link ``lmicons.module.Name`` (as docstrings write it) to the page of ``lmicons.Name``.
 
     The API reference documents every public name once, as ``lmicons.Name``; docstrings
-    refer to names by their defining module (``:func:`~lmicons.simulate.simulate```). Names
+    refer to names by their defining module (``:func:`~lmicons.simulation.simulate.simulate```). Names
     that are not public stay plain text.
     """
     import lmicons

@@ -16,7 +16,7 @@ quadratic Lyapunov function (CQLF), then an invariant polytope grown from the cy
 import matplotlib.pyplot as plt
 
 import lmicons
-from lmicons.exact import decimal_str  # printed lower bounds round down, upper bounds up
+from lmicons.proofs.exact import decimal_str  # printed lower bounds round down, upper bounds up
 
 gs = lmicons.GraphSet.example("directed-switching-pair")
 res = lmicons.max_certified_h(gs)  # the default ladder

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import lmicons
-from lmicons.exact import decimal_str
+from lmicons.proofs.exact import decimal_str
 
 # sphinx_gallery_thumbnail_number = 2
 gs = lmicons.GraphSet.example("paper-example-2")

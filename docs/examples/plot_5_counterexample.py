@@ -10,8 +10,8 @@ file anyone can re-check. Repeating the cycle keeps the agents apart forever.
 """
 
 import lmicons
-from lmicons.cycles import cycle_str
-from lmicons.exact import decimal_str
+from lmicons.counterexamples.cycles import cycle_str
+from lmicons.proofs.exact import decimal_str
 
 gs = lmicons.GraphSet.example("directed-switching-pair")
 h = "0.81"

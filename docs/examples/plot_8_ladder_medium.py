@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import lmicons
-from lmicons.exact import decimal_str  # printed lower bounds round down, upper bounds up
+from lmicons.proofs.exact import decimal_str  # printed lower bounds round down, upper bounds up
 
 n = 12
 A = np.zeros((n, n))

@@ -1,0 +1,502 @@
+"""The ``lmicons`` command: a thin layer over the Python API.
+
+Exit codes: 0 certified / valid, 1 disproved / invalid, 3 inconclusive, 2 usage or input
+error (a one-line message, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import warnings
+from collections.abc import Sequence
+from typing import TextIO
+
+from .. import __version__
+from ..counterexamples.falsify import find_counterexample
+from ..errors import LmiconsError, LmiconsWarning
+from ..model.bounds import analytic_bounds
+from ..model.graphs import GraphSet, example_names, example_path
+from ..proofs.counterexample import Counterexample
+from ..proofs.jsonio import dumps
+from ..proofs.registry import load_certificate, read_proof_file
+from ..proofs.sector import SectorCertificate, SectorCounterexample
+from ..proofs.verify import CheckResult
+from ..search.certify import certify
+from ..search.ladder import METHODS
+from ..search.maxh import max_certified_h, max_decay_rate
+from ..studies.sweep import cli_sweep
+from .common import (
+    EXIT,
+    USAGE_ERROR,
+    _degree,
+    _emit,
+    _graphs,
+    _positive_float,
+    _positive_int,
+    _Progress,
+    _save,
+    _sector,
+)
+from .dwell import add_dwell_parser, cmd_max_h_dwell
+
+
+def _cmd_bounds(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    b = analytic_bounds(_graphs(args.graphs), args.h)
+    _emit(args, b, out)
+    return 0
+
+
+def _cmd_certify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    r = certify(_graphs(args.graphs), args.h, rho_c=args.rho_c, kappa=args.kappa,
+                use_sdp=not args.no_sdp, falsify=not args.no_falsify, degree=args.degree,
+                sector=_sector(args), method=args.method, order=args.order,
+                time_limit=args.time_limit)
+    _emit(args, r, out)
+    _save(args, r.certificate, err)
+    _save(args, r.counterexample, err, dest="save_counterexample", what="counterexample")
+    return EXIT[r.verdict]
+
+
+def _cmd_max_h(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    if args.dwell is not None:
+        return cmd_max_h_dwell(args, out, err)
+    sector = _sector(args)
+    prog = _Progress(err, not args.quiet)
+    try:
+        dopts = {} if args.target is None else {"target": args.target}
+        r = max_certified_h(_graphs(args.graphs), rtol=args.rtol, max_solves=args.max_solves,
+                            progress=prog, falsify=not args.no_falsify,
+                            falsify_options={"max_length": args.max_length},
+                            degree=args.degree, degree_options=dopts, sector=sector,
+                            solver=args.solver, method=args.method, order=args.order,
+                            time_limit=args.time_limit)
+    finally:
+        prog.done()
+    _emit(args, r, out)
+    if args.trace and not args.json:
+        out.write("\n  search trace:\n")
+        for s in r.trace:
+            out.write(f"    {s}\n")
+    _save(args, r.certificate, err)
+    _save(args, r.counterexample, err, dest="save_counterexample", what="counterexample")
+    return EXIT[r.verdict]
+
+
+def _cmd_falsify(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    taus = None if args.tau is None else [t for t in args.tau.split(",") if t.strip()]
+    r = find_counterexample(_graphs(args.graphs), args.h, max_length=args.max_length,
+                            taus=taus, modes=args.modes, norm=args.norm,
+                            max_level=args.max_level, max_products=args.max_products,
+                            sector=_sector(args), time_limit=args.time_limit)
+    _emit(args, r, out)
+    _save(args, r.counterexample, err, what="counterexample")
+    return EXIT[r.verdict]
+
+
+def _cmd_simulate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from ..simulation.simulate import Schedule, simulate  # noqa: PLC0415 - keeps 'lmicons --help' light
+
+    gs = _graphs(args.graphs)
+    sector = _sector(args)
+    if args.coupling is not None and sector is None:
+        raise LmiconsError("--coupling needs --sector G1,G2 (the class the coupling lies in)")
+    coupling = None if sector is None else (args.coupling or "tanh")
+    if sector is not None:
+        sector.coupling(coupling)  # an unknown name is an input error before any work
+    if args.schedule is not None and args.random is not None:
+        raise LmiconsError("give either --schedule F or --random SEED, not both")
+    if args.schedule is not None:
+        sched = Schedule.load(args.schedule)
+    else:
+        sched = Schedule.random(gs, 0 if args.random is None else args.random,
+                                segments=args.segments, p_dt=args.p_dt)
+    x0 = None
+    if args.x0 is not None:
+        try:
+            x0 = [float(v) for v in args.x0.split(",") if v.strip()]
+        except ValueError:
+            raise LmiconsError(f"--x0 must be comma-separated numbers, got {args.x0!r}") from None
+    cert, note = None, ""
+    if args.certificate is not None:
+        cert = load_certificate(args.certificate)
+        if isinstance(cert, (Counterexample, SectorCounterexample)):
+            raise LmiconsError(f"{args.certificate}: a counterexample, not a certificate")
+        if (sector is not None) != isinstance(cert, SectorCertificate):
+            raise LmiconsError(f"{args.certificate}: a run with --sector needs a sector "
+                               "certificate, a linear run a linear one")
+    elif not args.no_bound:
+        rate = max_decay_rate(gs, args.h, sector=sector)
+        cert = rate.certificate
+        if cert is None:
+            note = f"no certified decay bound at this h: {rate.reason}"
+    res = simulate(gs, args.h, sched, x0, certificate=cert, dt_duration=args.dt_duration,
+                   coupling=coupling, sector=sector)
+    if args.save_schedule:
+        sched.save(args.save_schedule)
+        err.write(f"lmicons: schedule written to {args.save_schedule}\n")
+    if args.plot:
+        from ..simulation.plot import plot_simulation  # noqa: PLC0415 - matplotlib only when plotting
+
+        try:
+            plot_simulation(res, path=args.plot)
+        except ValueError as exc:  # matplotlib: unknown file format
+            raise LmiconsError(f"--plot {args.plot}: {exc}") from None
+        err.write(f"lmicons: figure written to {args.plot}\n")
+    if args.json:
+        out.write(dumps(res.to_dict()))
+    else:
+        out.write(str(res) + "\n")
+        if note:
+            out.write(f"  {note}\n")
+    return 1 if res.bound_respected is False else 0
+
+
+def _cmd_rate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    prog = _Progress(err, not args.quiet)
+    try:
+        r = max_decay_rate(_graphs(args.graphs), args.h, rtol=args.rtol,
+                           max_solves=args.max_solves, progress=prog, degree=args.degree,
+                           sector=_sector(args), method=args.method, order=args.order,
+                           time_limit=args.time_limit)
+    finally:
+        prog.done()
+    _emit(args, r, out)
+    _save(args, r.certificate, err)
+    return EXIT[r.verdict]
+
+
+def _cmd_check(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    # not a proof file at all (not JSON, not an object, an unknown format, a graph-set
+    # file): CertificateError, an input error (exit 2, one line naming the file)
+    kind, data = read_proof_file(args.certificate)
+    try:
+        cert = kind.from_dict(data, source=str(args.certificate))
+    except LmiconsError as exc:  # a proof file whose entries do not parse: an invalid proof
+        res = CheckResult(False, str(exc))
+        if args.json:
+            out.write(dumps(res.to_dict()))
+        else:
+            out.write(f"INVALID: {exc}\n")
+        return 1
+    # a counterexample was already re-proved while loading (its evidence is recomputed)
+    res = (cert.evidence if isinstance(cert, (Counterexample, SectorCounterexample))
+           else cert.check())
+    if args.json:
+        d = res.to_dict()
+        d["claim"] = cert.claim
+        out.write(dumps(d))
+    else:
+        out.write(str(res) + "\n")
+        if res.valid:
+            out.write(f"\n  {cert.claim}\n")
+    return 0 if res.valid else 1
+
+
+def _cmd_sweep(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    return cli_sweep(args, out, err)
+
+
+def _cmd_examples(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    rows = []
+    for name in example_names():
+        gs = GraphSet.load(example_path(name))
+        rows.append({"name": name, "agents": gs.n, "graphs": gs.m,
+                     "kind": "undirected" if gs.undirected else "directed",
+                     "description": gs.description})
+    if args.json:
+        out.write(dumps(rows))
+        return 0
+    out.write(f"{'name':<26}{'agents':>7}{'graphs':>7}  {'kind':<11} description\n")
+    for r in rows:
+        d = r["description"]
+        d = d if len(d) <= 70 else d[:67] + "..."
+        out.write(f"{r['name']:<26}{r['agents']:>7}{r['graphs']:>7}  {r['kind']:<11} {d}\n")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``lmicons`` command.
+
+    Subcommands ``bounds``, ``certify``, ``max-h``, ``falsify``, ``simulate``, ``rate``,
+    ``check``, ``sweep`` and ``examples``; each
+    sets ``func`` to its handler, which :func:`main` calls.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+
+    Examples
+    --------
+    >>> args = build_parser().parse_args(["certify", "path-3", "--h", "0.6"])
+    >>> args.command, args.graphs, args.h, args.kappa
+    ('certify', 'path-3', '0.6', '1')
+    """
+    p = argparse.ArgumentParser(
+        prog="lmicons",
+        description="Exactly re-checked certificates for the consensus of switched "
+                    "(continuous/discrete-time) multi-agent systems.",
+        epilog="GRAPHS is a JSON/YAML graph-set file or a built-in example name "
+               "(see 'lmicons examples'). Exit codes: 0 certified/valid, 1 disproved/invalid, "
+               "3 inconclusive, 2 usage or input error.")
+    p.add_argument("--version", action="version", version=f"lmicons {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def common(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--json", action="store_true", help="machine-readable output")
+
+    def degree(sp: argparse.ArgumentParser, default: str, what: str) -> None:
+        sp.add_argument("--degree", type=_degree, default=default, metavar="D",
+                        help=f"degree of the Lyapunov function V: 2 (quadratic), 4, 6, 8, ... "
+                             f"or auto ({what}; default {default})")
+    def ladder_opts(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--method", default="auto", choices=list(METHODS),
+                        help="the kinds of certificate the ladder climbs above the CQLF: "
+                             "auto (all, cheapest first, within size gates), or one of them "
+                             "(whatever the size)")
+        sp.add_argument("--order", type=_positive_int, default=None, metavar="K",
+                        help="highest De Bruijn order of the path-complete rungs (4, within "
+                             "the size gates)")
+        sp.add_argument("--time-limit", type=_positive_float, default=None,
+                        metavar="SECONDS",
+                        help="wall-clock limit (default none: every budget counts work, so "
+                             "the answer is the same on every machine; a result the limit "
+                             "cut says so)")
+
+    def sector_opt(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--sector", metavar="G1,G2", default=None,
+                        help="the paper's nonlinear protocol: every odd coupling f with "
+                             "G1 z <= f(z) <= G2 z for z > 0 (e.g. 0.5,1)")
+
+    sp = sub.add_parser("bounds", help="the paper's analytic bounds and h_nec")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", default=None, help="also evaluate the rate formulas at this h")
+    common(sp)
+    sp.set_defaults(func=_cmd_bounds)
+
+    sp = sub.add_parser("certify", help="certify or disprove consensus at one h")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", required=True, help="sampling period (exact decimal or p/q)")
+    sp.add_argument("--rho-c", default="0", help="CT rate to certify (default 0)")
+    sp.add_argument("--kappa", default="1", help="DT factor to certify (default 1)")
+    sp.add_argument("--no-sdp", action="store_true", help="closed-form candidates only")
+    sp.add_argument("--no-falsify", action="store_true",
+                    help="no switching-cycle search when no CQLF is found")
+    sp.add_argument("--save", metavar="F", help="write the certificate to F (JSON)")
+    sp.add_argument("--save-counterexample", metavar="F",
+                    help="write the counterexample (a diverging switching cycle) to F")
+    degree(sp, "auto", "auto: quadratic, then the ladder's rungs within their size gates")
+    ladder_opts(sp)
+    sector_opt(sp)
+    common(sp)
+    sp.set_defaults(func=_cmd_certify)
+
+    sp = sub.add_parser("max-h", help="largest certified sampling period, bracketed")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--rtol", type=float, default=1e-6, help="relative bracket width (1e-6)")
+    sp.add_argument("--max-solves", type=int, default=40, help="SDP budget (40)")
+    sp.add_argument("--save", metavar="F", help="write the certificate at h_lo to F (JSON)")
+    sp.add_argument("--trace", action="store_true", help="print the search trace")
+    sp.add_argument("--quiet", action="store_true", help="no progress line")
+    sp.add_argument("--no-falsify", action="store_true",
+                    help="skip the counterexample search for h_fals")
+    sp.add_argument("--max-length", type=_positive_int, default=16,
+                    help="longest switching cycle searched for h_fals (16)")
+    sp.add_argument("--save-counterexample", metavar="F",
+                    help="write the counterexample at h_fals to F (JSON)")
+    degree(sp, "auto", "auto: climb the ladder (polytope, SOS 4, 6, 8, path-complete orders "
+                       "1-3) while the bracket [h_lo, h_fals] is wider than --target, within "
+                       "size gates and a work budget; D: SOS degrees up to D")
+    sp.add_argument("--target", type=float, default=None,
+                    help="degree=auto: stop climbing below this relative bracket width "
+                         "(0.005)")
+    ladder_opts(sp)
+    sector_opt(sp)
+    sp.add_argument("--solver", choices=("auto", "clarabel", "first-order"), default="auto",
+                    help="SDP seam: Clarabel below 36 agents, first order from there on "
+                         "(auto), or forced")
+    sp.add_argument("--dwell", metavar="K[,TAU|,dt]", default=None,
+                    help="switching with dwell times: each DT graph held >= K steps (and each "
+                         "CT graph >= TAU, or DT modes only)")
+    common(sp)
+    sp.set_defaults(func=_cmd_max_h)
+    add_dwell_parser(sub, common)
+
+    sp = sub.add_parser("falsify", help="search a switching cycle that does not converge at h")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", required=True, help="sampling period (exact decimal or p/q)")
+    sp.add_argument("--max-length", type=_positive_int, default=None,
+                    help="longest cycle searched (default: deepen until the work budget)")
+    sp.add_argument("--max-products", type=_positive_int, default=None,
+                    help="work budget: products examined (default scaled with n: "
+                         "2e8 / ((n-1)^3 + 1000), between 200 and 200000)")
+    sp.add_argument("--time-limit", type=_positive_float, default=None, metavar="SECONDS",
+                    help="wall-clock limit (default none: the budget counts work, and the "
+                         "answer is the same on every machine)")
+    sp.add_argument("--tau", default=None, metavar="T1,T2",
+                    help="CT durations to use as steps (default h/2,2h; '' for DT only)")
+    sp.add_argument("--modes", default="CT+DT", choices=["CT+DT", "DT", "CT"],
+                    help="kinds of steps (CT+DT)")
+    sp.add_argument("--norm", default="auto", choices=["auto", "sdp", "identity"],
+                    help="pruning norm: least-violating CQLF at h (sdp), Euclidean (identity), "
+                         "or sdp up to n = 31 agents (auto)")
+    sp.add_argument("--max-level", type=_positive_int, default=20000,
+                    help="products kept per cycle length (20000)")
+    sp.add_argument("--save", metavar="F", help="write the counterexample to F (JSON)")
+    sector_opt(sp)
+    common(sp)
+    sp.set_defaults(func=_cmd_falsify)
+
+    sp = sub.add_parser("simulate", help="simulate a switching schedule (and plot it)")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", required=True, help="sampling period")
+    sp.add_argument("--schedule", metavar="F", help="schedule JSON file")
+    sp.add_argument("--random", type=int, metavar="SEED",
+                    help="seeded random schedule (the default, with seed 0)")
+    sp.add_argument("--segments", type=_positive_int, default=40,
+                    help="random schedule: draws (40)")
+    sp.add_argument("--p-dt", type=float, default=0.5,
+                    help="random schedule: probability of a DT draw (0.5)")
+    sp.add_argument("--x0", default=None, metavar="X1,X2,...",
+                    help="initial state (default 1, 2, ..., n)")
+    sp.add_argument("--dt-duration", type=float, default=1.0,
+                    help="time units per DT step (1, the paper's t = t_c + t_d)")
+    sp.add_argument("--certificate", metavar="CERT",
+                    help="draw V and the bound of this certificate (default: the best "
+                         "certified decay rate at h)")
+    sp.add_argument("--no-bound", action="store_true", help="no V panel (no certificate)")
+    sp.add_argument("--plot", metavar="OUT.png", help="write the figure there")
+    sp.add_argument("--save-schedule", metavar="F", help="write the schedule to F (JSON)")
+    sector_opt(sp)
+    sp.add_argument("--coupling", metavar="NAME", default=None,
+                    help="with --sector: the coupling f to run (tanh, sat, rational, wavy, "
+                         "lower, upper; default tanh)")
+    common(sp)
+    sp.set_defaults(func=_cmd_simulate)
+
+    sp = sub.add_parser("rate", help="best certified decay rates at h")
+    sp.add_argument("graphs", metavar="GRAPHS")
+    sp.add_argument("--h", required=True, help="sampling period")
+    sp.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance (1e-6)")
+    sp.add_argument("--max-solves", type=int, default=40, help="SDP budget per search (40)")
+    sp.add_argument("--save", metavar="F", help="write the combined-rate certificate to F")
+    sp.add_argument("--quiet", action="store_true", help="no progress line")
+    degree(sp, "2", "higher degrees raise each rate where they can")
+    sp.add_argument("--method", default="auto", choices=["auto", "path-complete"],
+                    help="path-complete: also lower the DT factor with path-complete "
+                         "certificates up to --order (a DT factor only, no CT rate)")
+    sp.add_argument("--order", type=_positive_int, default=None, metavar="K",
+                    help="highest De Bruijn order for --method path-complete (4)")
+    sp.add_argument("--time-limit", type=_positive_float, default=None, metavar="SECONDS",
+                    help="wall-clock limit (default none: every budget counts work)")
+    sector_opt(sp)
+    common(sp)
+    sp.set_defaults(func=_cmd_rate)
+
+    sp = sub.add_parser(
+        "check", help="re-prove a certificate or counterexample file exactly",
+        description="Re-prove a proof file of any kind (certificate or counterexample) "
+                    "exactly, with no solver. Exit codes: 0 valid, 1 invalid (a proof file "
+                    "that does not re-prove, or whose entries do not parse), 2 not a proof "
+                    "file at all (missing, not JSON, not a JSON object, an unknown format, a "
+                    "graph-set file).")
+    sp.add_argument("certificate", metavar="CERT")
+    common(sp)
+    sp.set_defaults(func=_cmd_check)
+
+    sp = sub.add_parser(
+        "sweep", help="run a study over many graph sets on Dask (resumable), or --report",
+        description="Run a study file (YAML/JSON: task, h, options, graphs) with one Dask "
+                    "task per graph set, on a local cluster of K worker processes or on an "
+                    "existing Dask cluster. Every finished row is recorded in DIR/rows.jsonl; "
+                    "rerunning resumes. Writes DIR/results.parquet, DIR/certificates/ and "
+                    "DIR/summary.png. Exit codes: 0 all rows done, 1 some rows failed "
+                    "(--report: or are not trusted; --verify: a mismatch), 130 interrupted, "
+                    "2 usage or input error.")
+    sp.add_argument("study", nargs="?", metavar="STUDY", help="study file (YAML or JSON)")
+    sp.add_argument("--out", metavar="DIR", help="output directory (resumed if it exists)")
+    sp.add_argument("--workers", type=_positive_int, metavar="K",
+                    help="worker processes of the local cluster (default: cores)")
+    sp.add_argument("--scheduler", metavar="ADDRESS",
+                    help="submit to a running Dask scheduler (tcp://host:port) instead")
+    sp.add_argument("--report", metavar="DIR",
+                    help="redraw the summary table and figure of DIR from its table "
+                         "(rows whose files are missing or changed are listed on stderr; exit 1)")
+    sp.add_argument("--verify", metavar="DIR",
+                    help="re-prove every file of DIR exactly and check every row's numbers "
+                         "against its files: one line per mismatch, exit 1 if any")
+    sp.add_argument("--retry-errors", action="store_true",
+                    help="compute rows recorded with an error again")
+    sp.add_argument("--memory-limit", metavar="SIZE", default=None,
+                    help="memory per local worker, e.g. 2GiB (default: Dask's share)")
+    sp.add_argument("--timeout", type=float, default=30.0, metavar="SECONDS",
+                    help="wait this long for the scheduler (30)")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    common(sp)
+    sp.set_defaults(func=_cmd_sweep)
+
+    sp = sub.add_parser("examples", help="list the built-in example graph sets")
+    common(sp)
+    sp.set_defaults(func=_cmd_examples)
+    return p
+
+
+def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
+         stderr: TextIO | None = None) -> int:
+    """Run the ``lmicons`` command; returns the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name (default ``sys.argv[1:]``).
+    stdout, stderr : text stream, optional
+        Where output and messages go (default ``sys.stdout`` / ``sys.stderr``).
+
+    Returns
+    -------
+    int
+        0 certified / valid, 1 disproved / invalid, 3 inconclusive, 2 usage or input error.
+        Input errors (:class:`~lmicons.errors.LmiconsError`, ``OSError``) are reported as
+        one line on ``stderr``, not raised; an :class:`~lmicons.errors.LmiconsWarning` is
+        printed as a warning line.
+
+    Examples
+    --------
+    >>> import io
+    >>> out = io.StringIO()
+    >>> main(["certify", "path-3", "--h", "0.6"], stdout=out, stderr=io.StringIO())
+    0
+    >>> out.getvalue().splitlines()[0]
+    'CERTIFIED: path-3 at h = 3/5'
+    >>> err = io.StringIO()
+    >>> main(["certify", "no-such-set", "--h", "0.6"], stdout=out, stderr=err)
+    2
+    >>> err.getvalue()[:47]
+    "lmicons: error: 'no-such-set' is neither a file"
+    """
+    out = stdout if stdout is not None else sys.stdout
+    err = stderr if stderr is not None else sys.stderr
+    parser = build_parser()
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or usage error (2)
+        return int(exc.code) if isinstance(exc.code, int) else USAGE_ERROR
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            code = args.func(args, out, err)
+        except BrokenPipeError:  # output piped into e.g. head: not an error
+            code = 0
+        except (LmiconsError, OSError) as exc:
+            err.write(f"lmicons: error: {exc}\n")
+            code = USAGE_ERROR
+        for w in caught:
+            if issubclass(w.category, LmiconsWarning):
+                err.write(f"lmicons: warning: {w.message}\n")
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,244 @@
+"""Mode-wise disproofs: a single mode that, used forever, breaks the claim.
+
+Under arbitrary switching the signal may stay in one mode forever, so
+
+* a graph without a directed spanning tree breaks consensus (CT mode: a second zero
+  eigenvalue of ``L_s``);
+* ``h`` with ``rho(I - h Lbar_s) >= 1`` for some ``s`` breaks it (DT mode ``s``);
+* a CT rate ``rho_c > Re(lambda)`` or a DT factor ``kappa < |1 - h lambda|^2`` for some
+  eigenvalue of some ``L_s`` cannot hold for that mode (so no certificate of those rates
+  exists).
+
+Every disproof here is checked rigorously: spanning trees combinatorially, DT convergence
+exactly (Schur-Cohn on the exact characteristic polynomial of ``I - h Lrat_s``), rate
+violations with arb root enclosures (proved only when the ball lies strictly on the wrong
+side; a rate exactly at the limit is not disproved).
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import flint
+import numpy as np
+
+from ..model.graphs import GraphSet
+from ..model.subspace import eigenvalue_enclosures, orthonormal_reduced, rational_reduced
+from ..proofs.exact import (
+    charpoly,
+    float_above,
+    h_nec_of_roots,
+    identity,
+    is_schur_stable,
+    root_enclosures,
+)
+from ..results import Disproof
+
+__all__ = ["spanning_tree_disproof", "dt_mode_disproof", "rate_disproof", "h_nec_upper"]
+
+# DT modes whose floating-point spectral radius is below 1 - this are not sent to the exact
+# test (it could only confirm stability); defective eigenvalues are perturbed by about
+# eps^(1/k), so the margin is generous.
+_SCREEN = 1e-4
+
+
+def spanning_tree_disproof(gs: GraphSet) -> Disproof | None:
+    """Disproof when some graph has no directed spanning tree, else None.
+
+    Parameters
+    ----------
+    gs : GraphSet
+
+    Returns
+    -------
+    Disproof or None
+        For the first graph without a spanning tree: ``kind="no-spanning-tree"``, CT mode,
+        the groups that hear no one else in ``detail``; None when every graph has one.
+
+    Examples
+    --------
+    >>> gs = GraphSet.from_adjacency([[[0, 0, 0], [1, 0, 0], [0, 0, 0]]])
+    >>> d = spanning_tree_disproof(gs)
+    >>> d.kind, d.graph, d.detail[:46]
+    ('no-spanning-tree', 'G1', 'no directed spanning tree: the groups {1}; {3}')
+    """
+    for rep in gs.spanning_trees():
+        if not rep.has_spanning_tree:
+            groups = "; ".join("{" + ", ".join(g) + "}" for g in rep.closed_groups)
+            return Disproof(
+                kind="no-spanning-tree", graph=rep.graph, mode="CT", eigenvalue=0j,
+                detail=(f"no directed spanning tree: the groups {groups} hear no one outside "
+                        "themselves, so their disagreement never decays (L has a second zero "
+                        "eigenvalue)"),
+                method="combinatorial")
+    return None
+
+
+def _worst_eig(Lb: np.ndarray, h: float) -> tuple[complex, float]:
+    ev = np.linalg.eigvals(Lb)
+    mags = np.abs(1.0 - h * ev)
+    i = int(np.argmax(mags))
+    return complex(ev[i]), float(mags[i])
+
+
+def dt_mode_disproof(gs: GraphSet, h: Fraction) -> Disproof | None:
+    """Disproof when some DT mode ``x+ = (I - h L_s) x`` alone does not converge, else None.
+
+    Parameters
+    ----------
+    gs : GraphSet
+        Every graph should have a spanning tree (check that first).
+    h : Fraction
+        Sampling period.
+
+    Returns
+    -------
+    Disproof or None
+        For the first graph whose ``I - h Lrat_s`` has an eigenvalue of modulus ``>= 1``:
+        ``kind="dt-mode-not-converging"`` with the (floating-point) eigenvalue ``lambda`` of
+        ``L_s`` that maximises ``|1 - h lambda|``; None when every DT mode converges.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")               # eigenvalues 1, 3: h_nec = 2/3
+    >>> dt_mode_disproof(gs, Fraction(2, 3)).eigenvalue
+    (3+0j)
+    >>> dt_mode_disproof(gs, Fraction(66, 100)) is None
+    True
+
+    Notes
+    -----
+    The decision is exact: the characteristic polynomial of ``I - h Lrat_s`` is computed
+    over the rationals and tested with Schur-Cohn (roots on the unit circle count as not
+    converging). Floating point only screens out modes that are clearly stable.
+    """
+    hf = float(h)
+    lbars = orthonormal_reduced(gs)
+    rats = rational_reduced(gs)
+    k = gs.n - 1
+    eye = identity(k)
+    hq = flint.fmpq(h.numerator, h.denominator)
+    for name, Lb, Lr in zip(gs.graph_names, lbars, rats, strict=True):
+        lam, mag = _worst_eig(Lb, hf)
+        if mag < 1.0 - _SCREEN:
+            continue
+        A = eye - hq * Lr
+        if not is_schur_stable(charpoly(A)):
+            return Disproof(
+                kind="dt-mode-not-converging", graph=name, mode="DT", eigenvalue=lam,
+                detail=(f"I - h L has an eigenvalue of modulus >= 1 at h = {h}: "
+                        f"|1 - h lambda| = {mag:.10g} for lambda = {_c(lam)}, so staying in "
+                        f"this DT mode never reaches consensus (h >= h_nec of this graph)"),
+                method="Schur-Cohn (exact)")
+    return None
+
+
+def rate_disproof(gs: GraphSet, h: Fraction, rho_c: Fraction, kappa: Fraction) -> Disproof | None:
+    """Disproof when a mode alone decays slower than ``rho_c`` (CT) or ``kappa`` (DT).
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : Fraction
+        Sampling period.
+    rho_c : Fraction
+        Claimed CT rate; the CT test is skipped when it is 0.
+    kappa : Fraction
+        Claimed DT factor.
+
+    Returns
+    -------
+    Disproof or None
+        The first violation found, graph by graph (CT before DT): ``"ct-rate-too-high"``
+        (an eigenvalue of ``L_s`` with ``Re(lambda) < rho_c``) or ``"dt-factor-too-low"``
+        (an eigenvalue ``mu`` of ``I - h Lrat_s`` with ``|mu|^2 > kappa``); None otherwise.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")               # lambda_2 = 1
+    >>> rate_disproof(gs, Fraction(6, 10), Fraction(11, 10), Fraction(1)).kind
+    'ct-rate-too-high'
+    >>> rate_disproof(gs, Fraction(6, 10), Fraction(0), Fraction(16, 100)).kind
+    'dt-factor-too-low'
+    >>> rate_disproof(gs, Fraction(6, 10), Fraction(1), Fraction(64, 100)) is None  # at the limit
+    True
+
+    Notes
+    -----
+    Roots of the exact characteristic polynomials are enclosed in arb balls; a violation is
+    reported only when a ball lies strictly beyond the claimed rate, so claims exactly at
+    the limit are not disproved (a non-strict Lyapunov bound may still hold there).
+    """
+    k = gs.n - 1
+    eye = identity(k)
+    hq = flint.fmpq(h.numerator, h.denominator)
+    rq = flint.arb(flint.fmpq(rho_c.numerator, rho_c.denominator))
+    kq = flint.arb(flint.fmpq(kappa.numerator, kappa.denominator))
+    for s, (name, Lr) in enumerate(zip(gs.graph_names, rational_reduced(gs), strict=True)):
+        if rho_c > 0:
+            for z in eigenvalue_enclosures(gs, s):
+                if z.real < rq:
+                    lam = complex(float(z.real.mid()), float(z.imag.mid()))
+                    return Disproof(
+                        kind="ct-rate-too-high", graph=name, mode="CT", eigenvalue=lam,
+                        detail=(f"eigenvalue {_c(lam)} has Re < rho_c = {rho_c}: along it the "
+                                f"CT mode decays like exp(-{lam.real:.6g} t), slower than "
+                                f"exp(-rho_c t)"),
+                        method="arb root enclosure")
+        A = eye - hq * Lr
+        for z in root_enclosures(charpoly(A)):
+            a2 = z.real * z.real + z.imag * z.imag
+            if a2 > kq:
+                mu = complex(float(z.real.mid()), float(z.imag.mid()))
+                lam = (1 - mu) / float(h)
+                return Disproof(
+                    kind="dt-factor-too-low", graph=name, mode="DT", eigenvalue=lam,
+                    detail=(f"I - h L has eigenvalue {_c(mu)} with |mu|^2 = "
+                            f"{float(a2.mid()):.10g} > kappa = {kappa}: one DT step along it "
+                            "shrinks V by less than kappa"),
+                    method="arb root enclosure")
+    return None
+
+
+def _c(z: complex) -> str:
+    if abs(z.imag) < 1e-12 * max(1.0, abs(z.real)):
+        return f"{z.real:.10g}"
+    return f"{z.real:.10g}{z.imag:+.10g}i"
+
+
+def h_nec_upper(gs: GraphSet, graph: str | None = None) -> float:
+    """A proved upper bound (float) on ``h_nec``: at every ``h >=`` it, consensus fails.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    graph : str, optional
+        The graph to use (any graph gives a valid bound; the one that sets ``h_nec`` gives
+        the tightest). Default: every graph.
+
+    Returns
+    -------
+    float
+        The smallest ``float_above`` of the enclosures' upper ends over the graphs used;
+        0.0 when some used graph has an eigenvalue that may have ``Re(lambda) <= 0`` (e.g.
+        no spanning tree); ``inf`` when ``graph`` names no graph of the set.
+
+    Examples
+    --------
+    >>> h_nec_upper(GraphSet.example("leader-chain-4")) >= 2.0     # Jordan block: exactly 2
+    True
+
+    Notes
+    -----
+    From the rigorous enclosure of :func:`lmicons.proofs.exact.h_nec_enclosure`: if ``h`` is at
+    least ``2 Re(lambda)/|lambda|^2`` for an exact eigenvalue ``lambda`` then
+    ``|1 - h lambda| >= 1`` and the DT mode alone does not converge.
+    """
+    names = gs.graph_names if graph is None else (graph,)
+    best = float("inf")
+    for s, name in enumerate(gs.graph_names):
+        if name not in names:
+            continue
+        enc = h_nec_of_roots(eigenvalue_enclosures(gs, s))
+        best = min(best, 0.0 if enc is None else float_above(enc[1]))
+    return best

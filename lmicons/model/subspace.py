@@ -1,0 +1,302 @@
+"""The disagreement subspace: the two bases of docs/DESIGN.md section 2 and the reduced matrices.
+
+Consensus is stability of the quotient of R^n by span{1}. lmicons uses two coordinates on it:
+
+* **orthonormal** ``y = Q x`` with ``Q`` the (n-1) x n Helmert matrix (orthonormal rows,
+  ``Q 1 = 0``); reduced generator ``Lbar = Q L Q^T``. Well conditioned: the SDPs and all
+  floating-point work use it.
+* **rational** ``y_i = x_i - x_n`` (``E = [I, -1]``, ``R = [I; 0]``); reduced generator
+  ``Lrat = E L R``, rational when the weights are. The exact checks use it.
+
+With ``M = Q R`` (the first n-1 columns of ``Q``) ``y_orth = M y_rat``, so a quadratic form
+``y_orth^T P y_orth`` equals ``y_rat^T (M^T P M) y_rat``: a certificate moves between the
+bases by congruence.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import flint
+import numpy as np
+
+from ..proofs.exact import charpoly, fmpq_matrix, root_enclosures
+from .graphs import GraphSet
+
+__all__ = [
+    "eigenvalue_enclosures",
+    "helmert_basis",
+    "orthonormal_reduced",
+    "rational_reduced",
+    "orth_to_rational",
+    "rational_to_orth",
+    "identity_rational",
+]
+
+
+def helmert_basis(n: int) -> np.ndarray:
+    """The (n-1) x n Helmert matrix: orthonormal rows, each orthogonal to ``1``.
+
+    Row ``k`` (1-based) is ``(1, ..., 1, -k, 0, ..., 0) / sqrt(k (k + 1))`` with ``k`` ones.
+
+    Parameters
+    ----------
+    n : int
+        Number of agents.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n - 1, n)``, ``Q Q^T = I`` and ``Q 1 = 0``.
+
+    Examples
+    --------
+    >>> Q = helmert_basis(4)
+    >>> bool(np.allclose(Q @ Q.T, np.eye(3))), bool(np.allclose(Q @ np.ones(4), 0))
+    (True, True)
+    """
+    Q = np.zeros((n - 1, n))
+    for k in range(1, n):
+        Q[k - 1, :k] = 1.0
+        Q[k - 1, k] = -float(k)
+        Q[k - 1] /= np.sqrt(k * (k + 1.0))
+    return Q
+
+
+def orthonormal_reduced(gs: GraphSet) -> tuple[np.ndarray, ...]:
+    """Reduced generators ``Lbar_s = Q L_s Q^T`` in the orthonormal basis.
+
+    Their eigenvalues are those of ``L_s`` without one zero eigenvalue.
+
+    Parameters
+    ----------
+    gs : GraphSet
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        One read-only ``(n - 1) x (n - 1)`` float matrix per graph, in ``gs.graph_names``
+        order; computed once and cached on ``gs``.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")
+    >>> np.round(np.linalg.eigvalsh(orthonormal_reduced(gs)[0]), 12).tolist()
+    [1.0, 3.0]
+    """
+    if "orthonormal_reduced" not in gs._cache:
+        Q = helmert_basis(gs.n)
+        mats = tuple(Q @ L @ Q.T for L in gs.laplacians)
+        for M in mats:
+            M.setflags(write=False)
+        gs._cache["orthonormal_reduced"] = mats
+    return gs._cache["orthonormal_reduced"]
+
+
+def rational_reduced(gs: GraphSet) -> tuple[flint.fmpq_mat, ...]:
+    """Exact reduced generators ``Lrat_s = E L_s R`` (coordinates ``y_i = x_i - x_n``).
+
+    ``(Lrat)_ij = L_ij - L_nj`` for ``i, j < n``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+        Its exact weights are used.
+
+    Returns
+    -------
+    tuple of flint.fmpq_mat
+        One exact ``(n - 1) x (n - 1)`` matrix per graph, in ``gs.graph_names`` order;
+        computed once and cached on ``gs``.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")
+    >>> rational_reduced(gs)[0].tolist()       # (L_ij - L_3j), eigenvalues 1 and 3
+    [[1, 0], [-1, 3]]
+    """
+    if "rational_reduced" not in gs._cache:
+        out = []
+        n = gs.n
+        for L in gs.exact_laplacians:
+            rows = [[L[i][j] - L[n - 1][j] for j in range(n - 1)] for i in range(n - 1)]
+            out.append(fmpq_matrix(rows))
+        gs._cache["rational_reduced"] = tuple(out)
+    return gs._cache["rational_reduced"]
+
+
+def _M(n: int) -> np.ndarray:
+    return helmert_basis(n)[:, : n - 1]
+
+
+def orth_to_rational(P: np.ndarray) -> np.ndarray:
+    """Express a form ``y_orth^T P y_orth`` in the rational basis: ``M^T P M``.
+
+    Parameters
+    ----------
+    P : numpy.ndarray
+        ``(n - 1) x (n - 1)`` symmetric matrix in the orthonormal basis.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``M^T P M`` (floating point), symmetrized.
+
+    Examples
+    --------
+    >>> np.round(orth_to_rational(np.eye(2)) * 3, 12).tolist()   # I - J/3, times 3
+    [[2.0, -1.0], [-1.0, 2.0]]
+    """
+    n = P.shape[0] + 1
+    M = _M(n)
+    X = M.T @ P @ M
+    return 0.5 * (X + X.T)
+
+
+def rational_to_orth(P_rat: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`orth_to_rational`: ``M^{-T} P_rat M^{-1}``.
+
+    Parameters
+    ----------
+    P_rat : numpy.ndarray
+        ``(n - 1) x (n - 1)`` symmetric matrix in the rational basis.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``M^{-T} P_rat M^{-1}`` (floating point), symmetrized.
+
+    Examples
+    --------
+    >>> P = np.array([[2.0, 0.5], [0.5, 1.0]])
+    >>> bool(np.allclose(rational_to_orth(orth_to_rational(P)), P))
+    True
+    """
+    n = P_rat.shape[0] + 1
+    Minv = np.linalg.inv(_M(n))
+    X = Minv.T @ P_rat @ Minv
+    return 0.5 * (X + X.T)
+
+
+def identity_rational(n: int) -> list[list[Fraction]]:
+    """``P = I`` in the orthonormal basis, written exactly in the rational basis: ``I - J/n``.
+
+    Parameters
+    ----------
+    n : int
+        Number of agents.
+
+    Returns
+    -------
+    list of list of Fraction
+        The ``(n - 1) x (n - 1)`` matrix ``I - J/n`` (``J`` all ones).
+
+    Examples
+    --------
+    >>> identity_rational(3)
+    [[Fraction(2, 3), Fraction(-1, 3)], [Fraction(-1, 3), Fraction(2, 3)]]
+    """
+    k = n - 1
+    return [[(Fraction(1) if i == j else Fraction(0)) - Fraction(1, n) for j in range(k)]
+            for i in range(k)]
+
+
+def eigenvalue_enclosures(gs: GraphSet, s: int) -> tuple[flint.acb, ...]:
+    """Rigorous enclosures of the eigenvalues of ``Lrat_s`` (those of ``L_s`` without one
+    zero), with multiplicity; computed once per graph and cached on ``gs``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    s : int
+        Index of the graph in ``gs.graph_names``.
+
+    Returns
+    -------
+    tuple of flint.acb
+        From the exact characteristic polynomial and FLINT's certified root isolation
+        (:func:`lmicons.proofs.exact.root_enclosures`): exact for Jordan blocks, balls of radius
+        about 1e-150 or smaller; from n = 61 agents first by a ball similarity with
+        isolated Gershgorin discs (radius about 1e-10; about 1 s at n = 100, 12 s at
+        n = 300), the exact route only when discs overlap.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("path-3")
+    >>> sorted(round(float(z.real.mid()), 12) for z in eigenvalue_enclosures(gs, 0))
+    [1.0, 3.0]
+    """
+    cache = gs._cache.setdefault("eigenvalue_enclosures", {})
+    if s not in cache:
+        L = rational_reduced(gs)[s]
+        fast = _similarity_enclosures(L) if L.nrows() >= _FAST_ENCLOSURE_SIZE else None
+        cache[s] = fast if fast is not None else tuple(root_enclosures(charpoly(L)))
+    return cache[s]
+
+
+# From this size on the eigenvalues are first enclosed by a ball similarity and Gershgorin
+# discs (O(k^3) ball arithmetic: about 1 s at n = 100 and 12 s at n = 300, where the exact
+# characteristic polynomial's root isolation takes minutes).
+_FAST_ENCLOSURE_SIZE = 60
+
+
+def _similarity_enclosures(L: flint.fmpq_mat) -> tuple[flint.acb, ...] | None:
+    """Eigenvalue enclosures of ``L`` from ``M = V^{-1} L V`` in ball arithmetic (``V`` the
+    float eigenvectors, taken exactly; ``V^{-1}`` a rigorous ball inverse): the Gershgorin
+    discs of ``M`` contain the eigenvalues, and a disc disjoint from all others contains
+    exactly one. Returns one box per eigenvalue when every disc is isolated (by a factor 2
+    in floating point, far beyond rounding), else None (the caller falls back)."""
+    k = L.nrows()
+    Lf = np.array([float(v) for v in L.entries()], dtype=float).reshape(k, k)
+    try:
+        _, V = np.linalg.eig(Lf)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(V)):
+        return None
+    with flint.ctx.workprec(128):
+        Vb = flint.acb_mat(k, k, [flint.acb(complex(v)) for v in V.ravel()])
+        try:
+            Vi = Vb.inv()
+        except (ZeroDivisionError, ValueError):
+            return None
+        rows = (Vi * (flint.acb_mat(L) * Vb)).tolist()
+        centers, radii, balls = [], [], []
+        for i in range(k):
+            R = flint.arb(0)
+            for j in range(k):
+                if j != i:
+                    R += abs(rows[i][j])
+            R += rows[i][i].rad() * 2          # the center ball itself (real and imag parts)
+            # a float radius >= the ball's upper end (float() rounds to nearest)
+            r = math.nextafter(float(R.upper()), math.inf)
+            c = rows[i][i]
+            if not (math.isfinite(r) and c.is_finite()):
+                return None
+            centers.append(complex(float(c.real.mid()), float(c.imag.mid())))
+            radii.append(r)
+            balls.append(c)
+        cz = np.array(centers)
+        rz = np.array(radii)
+        dist = np.abs(cz[:, None] - cz[None, :])
+        need = 2.0 * (rz[:, None] + rz[None, :])
+        np.fill_diagonal(dist, np.inf)
+        if not np.all(dist > need):      # a floating-point screen only
+            return None
+        # the decision: every pair of discs disjoint. Disc i is centred somewhere in the ball
+        # c_i, whose radius is <= r_i, and the float centres are within 1e-15 |c| of the
+        # balls' midpoints; so a float distance above 2 (r_i + r_j) + 1e-12 (|c_i| + |c_j|)
+        # proves it outright, and the other pairs are decided in ball arithmetic
+        # (|c_i - c_j| > r_i + r_j over both balls)
+        slack = 1e-12 * (np.abs(cz)[:, None] + np.abs(cz)[None, :])
+        close = np.argwhere(np.triu(dist <= need + slack, 1))
+        for i, j in close:
+            gap = abs(balls[i] - balls[j]) - (flint.arb(radii[i]) + flint.arb(radii[j]))
+            if not gap > 0:
+                return None
+        out = []
+        for i in range(k):
+            box = flint.arb(0, radii[i])
+            out.append(rows[i][i] + flint.acb(box, box))
+    return tuple(out)

@@ -1,0 +1,290 @@
+"""The stochastic certificate: ``h < 1/d_max`` and a directed spanning tree in every graph.
+
+For ``h d_max < 1`` (``d_max`` the largest weighted in-degree, the largest diagonal entry of
+any ``L_s``) every DT map ``W_s = I - h L_s`` is entrywise non-negative and row-stochastic
+with a positive diagonal. When every graph has a directed spanning tree, every product of
+``n - 1`` such maps is *scrambling* (any two agents have a common ancestor; Cao, Morse and
+Anderson prove the stronger *strongly rooted*: "Reaching a consensus in a dynamically changing
+environment: a graphical approach", SIAM J. Control Optim. 47(2), 575-600, 2008), so it
+contracts the disagreement ``max_i x_i - min_i x_i`` by a factor ``<= 1 - delta^(n-1)``
+(``delta`` the smallest positive entry of the maps), while every single map is non-expansive
+in it. The DT family therefore has joint spectral radius ``< 1`` on the disagreement
+subspace, and the extremal-norm argument of proofs/README.md gives consensus under arbitrary
+CT/DT switching at every ``h' in (0, h]``.
+
+A :class:`StochasticCertificate` (file format ``lmicons-stochastic-certificate/1``) holds the
+graph set and ``h``; :func:`verify_stochastic` re-proves it exactly (Fractions: every entry of
+``I - h L_s`` non-negative, every diagonal entry positive, every row summing to 1; a root
+reaching every agent in every graph, by breadth-first search). It costs ``O(m n^2)``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+from ..errors import CertificateError, GraphSetError
+from ..model.graphs import GraphSet
+from .exact import fraction_str, to_fraction
+from .exact import to_level as _to_level
+from .jsonio import VERSION, JSONFile, exact_rational, now
+from .verify import CheckResult, LMICheck
+
+__all__ = ["STOCHASTIC_FORMAT", "StochasticCertificate", "max_in_degree",
+           "stochastic_certificate", "verify_stochastic"]
+
+STOCHASTIC_FORMAT = "lmicons-stochastic-certificate/1"
+
+
+def max_in_degree(gs: GraphSet) -> Fraction:
+    """``d_max = max_s max_i sum_j a_ij``: the largest diagonal entry of any ``L_s`` (exact).
+
+    Examples
+    --------
+    >>> max_in_degree(GraphSet.example("directed-switching-pair"))
+    Fraction(2, 1)
+    """
+    return max(sum(row, Fraction(0)) for A in gs.adjacency for row in A)
+
+
+def _root(A: tuple[tuple[Fraction, ...], ...]) -> int | None:
+    """An agent that reaches every agent along arrows ``j -> i`` (``a_ij > 0``), or None."""
+    n = len(A)
+    out = [[i for i in range(n) if i != j and A[i][j] > 0] for j in range(n)]
+    for r in range(n):
+        seen = {r}
+        stack = [r]
+        while stack:
+            for i in out[stack.pop()]:
+                if i not in seen:
+                    seen.add(i)
+                    stack.append(i)
+        if len(seen) == n:
+            return r
+    return None
+
+
+def verify_stochastic(gs: GraphSet, h: Fraction) -> CheckResult:
+    """Prove (or refute) exactly that every DT map at ``h`` is row-stochastic with a positive
+    diagonal and that every graph has a directed spanning tree.
+
+    Parameters
+    ----------
+    gs : GraphSet
+        Exact weights are used.
+    h : Fraction
+        ``h > 0``.
+
+    Returns
+    -------
+    CheckResult
+        One entry per graph in ``checks`` (``positive_definite`` means "passed"); the reason
+        of a valid result states the contraction factor ``1 - delta^(n-1)`` per ``n - 1`` DT
+        steps.
+
+    Examples
+    --------
+    >>> from fractions import Fraction as F
+    >>> gs = GraphSet.example("directed-switching-pair")          # d_max = 2
+    >>> verify_stochastic(gs, F(49, 100)).valid, verify_stochastic(gs, F(1, 2)).valid
+    (True, False)
+    """
+    t0 = time.perf_counter()
+    h = Fraction(h)
+    n = gs.n
+    checks: list[LMICheck] = []
+
+    def bad(reason: str) -> CheckResult:
+        return CheckResult(False, reason, tuple(checks), time.perf_counter() - t0)
+
+    if h <= 0:
+        return bad(f"h = {fraction_str(h)} is not > 0")
+    delta: Fraction | None = None
+    for name, A, L in zip(gs.graph_names, gs.adjacency, gs.exact_laplacians, strict=True):
+        W = [[(Fraction(1) if i == j else Fraction(0)) - h * L[i][j] for j in range(n)]
+             for i in range(n)]
+        for i in range(n):
+            if W[i][i] <= 0:
+                checks.append(LMICheck(f"DT {name}: stochastic", False, "exact (Fraction)"))
+                return bad(f"DT {name}: the diagonal entry 1 - h d_{i + 1} of I - h L at agent "
+                           f"{gs.nodes[i]!r} is {fraction_str(W[i][i])} <= 0 (h d_{i + 1} = "
+                           f"{fraction_str(h * L[i][i])} >= 1)")
+            for j in range(n):
+                if W[i][j] < 0:
+                    checks.append(LMICheck(f"DT {name}: stochastic", False, "exact (Fraction)"))
+                    return bad(f"DT {name}: entry ({i + 1}, {j + 1}) of I - h L is negative")
+            if sum(W[i], Fraction(0)) != 1:
+                checks.append(LMICheck(f"DT {name}: stochastic", False, "exact (Fraction)"))
+                return bad(f"DT {name}: row {i + 1} of I - h L does not sum to 1")
+            pos = [w for w in W[i] if w > 0]
+            delta = min(pos) if delta is None else min(delta, min(pos))
+        r = _root(A)
+        if r is None:
+            checks.append(LMICheck(f"{name}: spanning tree", False, "breadth-first search"))
+            return bad(f"graph {name} has no directed spanning tree (no agent reaches every "
+                       "agent along arrows): its CT mode alone never reaches consensus")
+        checks.append(LMICheck(f"DT {name}: stochastic, positive diagonal, rooted", True,
+                               f"exact (Fraction); root {gs.nodes[r]!r}"))
+    assert delta is not None
+    bound = 1 - delta ** (n - 1)
+    return CheckResult(True, f"every DT map I - h L_s is row-stochastic with a positive "
+                             f"diagonal and every graph has a directed spanning tree, exactly: "
+                             f"every product of n - 1 = {n - 1} DT steps contracts max_i x_i - "
+                             f"min_i x_i by a factor <= 1 - delta^{n - 1} = 1 - "
+                             f"{float(1 - bound):.6g} (delta = {float(delta):.6g})", tuple(checks),
+                       time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class StochasticCertificate(JSONFile):
+    """An exactly checkable stochastic certificate: ``h < 1/d_max``, spanning trees.
+
+    Attributes
+    ----------
+    graph_set : GraphSet
+    h : Fraction
+    method : str
+        Provenance.
+    created : str
+
+    Examples
+    --------
+    >>> cert, why = stochastic_certificate(GraphSet.example("directed-ring-6"))
+    >>> float(cert.h), cert.check().valid
+    (0.999999999, True)
+    """
+
+    graph_set: GraphSet
+    h: Fraction
+    method: str = ""
+    created: str = ""
+
+    @property
+    def rho_c(self) -> Fraction:
+        """0: this kind claims no CT rate (as every kind, it has ``rho_c`` and ``kappa``)."""
+        return Fraction(0)
+
+    @property
+    def kappa(self) -> Fraction:
+        """1: this kind claims consensus, no DT factor in the quadratic units of ``kappa``."""
+        return Fraction(1)
+
+    @property
+    def claim(self) -> str:
+        """The statement this certificate proves, in words."""
+        gs = self.graph_set
+        h = fraction_str(self.h)
+        return (f"The switched system on graph set {gs.name!r} ({gs.m} graph(s), {gs.n} agents) "
+                f"reaches consensus under arbitrary switching between the CT modes "
+                f"dx/dt = -L_s x and the DT modes x+ = (I - h' L_s) x at every h' in (0, {h}]: "
+                f"every I - h L_s is row-stochastic with a positive diagonal (h d_max < 1) and "
+                f"every graph has a directed spanning tree, so every product of n - 1 DT steps "
+                f"strictly contracts max_i x_i - min_i x_i (Cao, Morse, Anderson 2008) and the "
+                f"DT family's joint spectral radius is < 1 (proofs/README.md).")
+
+    def check(self) -> CheckResult:
+        """Re-prove the certificate exactly (no solver): :func:`verify_stochastic`."""
+        return verify_stochastic(self.graph_set, self.h)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary; ``h`` and the weights are exact strings."""
+        d = max_in_degree(self.graph_set)
+        return {
+            "format": STOCHASTIC_FORMAT,
+            "claim": self.claim,
+            "h": fraction_str(self.h),
+            "approximately": {"h": float(self.h), "d_max": float(d),
+                              "h_times_d_max": float(self.h * d)},
+            "conditions": ["for every graph s: every entry of I - h L_s is >= 0 and every "
+                           "diagonal entry 1 - h d_i is > 0 (h d_max < 1)",
+                           "for every graph s: some agent reaches every agent along arrows "
+                           "(a directed spanning tree)"],
+            "graph_set": self.graph_set.to_dict(),
+            "provenance": {"method": self.method, "lmicons": VERSION, "created": self.created},
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "certificate"
+                  ) -> StochasticCertificate:
+        """Read a certificate from its JSON dictionary (``h`` an exact string)."""
+        if not isinstance(data, dict):
+            raise CertificateError(f"{source}: not a JSON object")
+        missing = [k for k in ("h", "graph_set") if k not in data]
+        if missing:
+            raise CertificateError(f"{source}: missing key(s) {', '.join(missing)}")
+        if data.get("format") != STOCHASTIC_FORMAT:
+            raise CertificateError(f"{source}: unknown format {data.get('format')!r} "
+                                   f"(expected {STOCHASTIC_FORMAT!r})")
+        try:
+            gs = GraphSet.from_dict(data["graph_set"], source=f"{source}: graph_set")
+        except GraphSetError as exc:
+            raise CertificateError(str(exc)) from None
+        prov = data.get("provenance") or {}
+        return cls(gs, exact_rational(data["h"], "h", source), method=str(prov.get("method", "")),
+                   created=str(prov.get("created", "")))
+
+    def __str__(self) -> str:
+        hd = float(self.h * max_in_degree(self.graph_set))
+        return (f"Stochastic certificate for {self.graph_set.name!r}: h = "
+                f"{fraction_str(self.h)} (h d_max = {hd:.12g})")
+
+
+def stochastic_certificate(gs: GraphSet, h: object = None, *, gap: object = "1e-9"
+                           ) -> tuple[StochasticCertificate | None, str]:
+    """The stochastic certificate at ``h``, or just below ``1/d_max``.
+
+    Parameters
+    ----------
+    gs : GraphSet
+    h : rational-like, optional
+        Read exactly. Default: ``h = (1 - gap) / d_max``.
+    gap : rational-like
+        Relative distance below ``1/d_max`` when ``h`` is omitted (read exactly).
+
+    Returns
+    -------
+    (StochasticCertificate or None, str)
+        The certificate (its exact check passed) and what it proves, or None and why: a
+        graph without a spanning tree (then consensus is false), or ``h d_max >= 1``.
+
+    Examples
+    --------
+    >>> gs = GraphSet.example("directed-switching-pair")
+    >>> cert, why = stochastic_certificate(gs)
+    >>> cert.h * max_in_degree(gs) < 1, float(cert.h)
+    (True, 0.4999999995)
+    >>> stochastic_certificate(gs, "0.5")[1][:44]
+    'h d_max = 1 >= 1: some DT map I - h L_s has '
+
+    Notes
+    -----
+    Cost ``O(m n^2)`` exact operations. The bound is tight for some sets (the directed ring:
+    ``h_nec = 1 = 1/d_max``) and far from the limit for others (weighted random sets: about
+    half of the CQLF's ``h``).
+    """
+    for rep in gs.spanning_trees():
+        if not rep.has_spanning_tree:
+            return None, (f"graph {rep.graph} has no directed spanning tree: consensus fails "
+                          "in its CT mode, at every h")
+    d = max_in_degree(gs)
+    if h is None:
+        g = to_fraction(gap, "gap")
+        if not 0 < g < 1:
+            raise ValueError(f"gap must be in (0, 1), got {gap!r}")
+        hq = (1 - g) / d
+        how = (f"h = (1 - {float(g):g}) / d_max, {float(g):g} relative below 1/d_max = "
+               f"{fraction_str(1 / d)} (at 1/d_max the agent of in-degree d_max loses its "
+               "self-weight)")
+    else:
+        hq = _to_level(h, "h")
+        how = f"h = {fraction_str(hq)} given"
+    if hq * d >= 1:
+        return None, (f"h d_max = {float(hq * d):.12g} >= 1: some DT map I - h L_s has a "
+                      "non-positive diagonal entry, so the stochastic bound does not apply")
+    cert = StochasticCertificate(gs, hq, method=f"stochastic bound: {how}", created=now())
+    chk = cert.check()
+    if not chk.valid:       # pragma: no cover - the conditions above are the check's
+        return None, f"the exact check fails: {chk.reason}"
+    return cert, f"certified at {how}: {chk.reason}"
