@@ -122,3 +122,22 @@ def test_rates_and_counterexamples_carry_evidence(sector, tmp_path):
     assert f.verdict is Verdict.DISPROVED or (sector is not None and not sector.is_linear)
     if f.verdict is Verdict.DISPROVED:
         assert f.counterexample is not None and _refile(f.counterexample, tmp_path)
+
+
+def test_linear_sector_rate_disproof_speaks_of_the_gain():
+    """A rate query with the linear sector (2, 2) decided at 2 h: its disproof is the linear
+    protocol's, wrapped with the gain (as certify's is), not the linear system's at 2 h
+    presented as if it were at h. Independent check: the DT mode's eigenvalue at gain 2
+    and h = 0.45 is that of I - 0.9 L, outside the unit disc (numpy)."""
+    import numpy as np
+
+    pair = lmicons.GraphSet.example("directed-switching-pair")
+    h = Fraction(45, 100)
+    r = lmicons.max_decay_rate(pair, h, sector=(2, 2))
+    c = lmicons.certify(pair, h, sector=(2, 2))
+    assert r.verdict is Verdict.DISPROVED and c.verdict is Verdict.DISPROVED
+    assert "f(z) = 2 z" in r.disproof.detail
+    assert r.disproof.detail == c.disproof.detail
+    L = np.asarray(pair.laplacians[[g for g in pair.graph_names].index(r.disproof.graph)],
+                   dtype=float)
+    assert max(abs(np.linalg.eigvals(np.eye(pair.n) - 0.9 * L))) > 1 + 1e-9

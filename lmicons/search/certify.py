@@ -116,7 +116,8 @@ def certify(
     time_limit : float, optional
         Seconds of wall-clock time (default None: every budget counts work, and the same
         input gives the same verdict everywhere); a verdict cut by it says so in
-        ``time_limited``.
+        ``time_limited``. Not used by a proper sector's S-procedure search or by ``dwell=``
+        (their budgets count solves).
     dwell : Dwell, int or mapping, optional
         Switching with dwell times instead (an int is the DT dwell ``K``):
         :func:`lmicons.search.dwelldecide.certify_dwell`, a

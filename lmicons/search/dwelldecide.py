@@ -129,8 +129,8 @@ def certify_dwell(gs: GraphSet, h: object, dwell: Any, *, max_solves: int = 16,
                 last = chk.reason
             fam_cert, eng = _aimed(gs, d, var, hq, lbars, ng, max_solves, out, progress)
             solves += eng.solves
-            if fam_cert is not None:
-                chk = fam_cert.check()
+            chk = fam_cert.check() if fam_cert is not None else None
+            if chk is not None and chk.valid:
                 return done(Verdict.CERTIFIED, f"the engine aimed at h, proved: {chk.reason}",
                             fam_cert, chk=chk, method=f"dwell {var}")
     pc = certify_path_complete(gs, hq, 1, max_solves=max_solves)

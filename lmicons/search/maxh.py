@@ -150,7 +150,8 @@ def max_certified_h(
         Seconds of wall-clock time; no search starts a new step after it (the best proved
         results so far are returned, with ``time_limited=True`` and a note in the reason).
         Default None: every budget counts work (solves, iterations, cycles examined), so the
-        same input gives the same result on every machine and under any load.
+        same input gives the same result on every machine and under any load. Not used by a
+        proper sector's S-procedure search or by ``dwell=`` (their budgets count solves).
 
     Returns
     -------

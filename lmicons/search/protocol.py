@@ -159,6 +159,8 @@ def at_gain_rates(r: DecayRateResult, sec: Sector, hq: Fraction) -> DecayRateRes
                    * float(g), alpha=ac.alpha if ac is not None else 0.0, alpha_limit=a_lim,
                    certificate=ac, rho_c_certificate=w(r.rho_c_certificate),
                    kappa_certificate=w(r.kappa_certificate), sector=sec, paper_rates=None,
+                   disproof=None if r.disproof is None
+                   else r.disproof if g == 1 else gain_disproof(r.disproof, g),
                    reason=r.reason + ("" if g == 1 else f" [the linear protocol with gain "
                                       f"{fraction_str(g)}, decided at gamma h]"))
 
