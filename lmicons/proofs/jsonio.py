@@ -202,6 +202,21 @@ def rational_matrix(X: Any, rows: int, cols: int, what: str, source: str
                        for j, v in enumerate(row)) for i, row in enumerate(X))
 
 
+class ConsensusOnly:
+    """A mixin of the proof kinds that claim consensus and no rate: ``rho_c = 0`` and
+    ``kappa = 1``, so that every kind answers ``rho_c`` and ``kappa``."""
+
+    @property
+    def rho_c(self) -> Fraction:
+        """0: this kind claims no CT rate."""
+        return Fraction(0)
+
+    @property
+    def kappa(self) -> Fraction:
+        """1: this kind claims consensus, no DT factor."""
+        return Fraction(1)
+
+
 class JSONFile:
     """Mixin of every proof-file kind: ``save(path)`` writes ``self.to_dict()`` in lmicons'
     JSON layout (:func:`dumps`); :func:`lmicons.check` re-proves the file.

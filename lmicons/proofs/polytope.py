@@ -40,7 +40,7 @@ from ..errors import ArgumentError, CertificateError, GraphSetError
 from ..model.graphs import GraphSet
 from ..model.subspace import rational_reduced
 from .exact import fmpq_matrix, fraction_str, identity
-from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings
+from .jsonio import VERSION, ConsensusOnly, JSONFile, exact_rational, matrix_strings
 from .verify import CheckResult, LMICheck
 
 __all__ = ["POLYTOPE_FORMAT", "PolytopeCertificate", "verify_polytope"]
@@ -172,7 +172,7 @@ def verify_polytope(
 
 
 @dataclass(frozen=True)
-class PolytopeCertificate(JSONFile):
+class PolytopeCertificate(ConsensusOnly, JSONFile):
     """An exactly checkable invariant-polytope (extremal polytope norm) certificate.
 
     Attributes
@@ -211,16 +211,6 @@ class PolytopeCertificate(JSONFile):
     cycle: tuple[tuple, ...] = ()
     method: str = ""
     created: str = ""
-
-    @property
-    def rho_c(self) -> Fraction:
-        """0: this kind claims no CT rate (as every kind, it has ``rho_c`` and ``kappa``)."""
-        return Fraction(0)
-
-    @property
-    def kappa(self) -> Fraction:
-        """1: this kind claims consensus, no DT factor in the quadratic units of ``kappa``."""
-        return Fraction(1)
 
     @property
     def n_vertices(self) -> int:

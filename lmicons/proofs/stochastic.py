@@ -29,7 +29,7 @@ from ..errors import CertificateError, GraphSetError
 from ..model.graphs import GraphSet
 from .exact import fraction_str, to_fraction
 from .exact import to_level as _to_level
-from .jsonio import VERSION, JSONFile, exact_rational, now
+from .jsonio import VERSION, ConsensusOnly, JSONFile, exact_rational, now
 from .verify import CheckResult, LMICheck
 
 __all__ = ["STOCHASTIC_FORMAT", "StochasticCertificate", "max_in_degree",
@@ -138,7 +138,7 @@ def verify_stochastic(gs: GraphSet, h: Fraction) -> CheckResult:
 
 
 @dataclass(frozen=True)
-class StochasticCertificate(JSONFile):
+class StochasticCertificate(ConsensusOnly, JSONFile):
     """An exactly checkable stochastic certificate: ``h < 1/d_max``, spanning trees.
 
     Attributes
@@ -160,16 +160,6 @@ class StochasticCertificate(JSONFile):
     h: Fraction
     method: str = ""
     created: str = ""
-
-    @property
-    def rho_c(self) -> Fraction:
-        """0: this kind claims no CT rate (as every kind, it has ``rho_c`` and ``kappa``)."""
-        return Fraction(0)
-
-    @property
-    def kappa(self) -> Fraction:
-        """1: this kind claims consensus, no DT factor in the quadratic units of ``kappa``."""
-        return Fraction(1)
 
     @property
     def claim(self) -> str:

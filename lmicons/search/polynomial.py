@@ -50,6 +50,7 @@ from ..proofs.polynomial import (
 )
 from ..proofs.verify import CheckResult
 from ..results import SearchStep
+from ..solvers.pcterms import largest_ok
 from ..solvers.polylmi import PolynomialProblem, PolySolveOutcome
 from ..solvers.work import Deadline
 from .candidates import Candidate
@@ -274,28 +275,7 @@ def _own_level(setup: DegreeSetup, out: PolySolveOutcome, level: Level, start: f
 
     if not ok(start):
         return -math.inf
-    good, step = start, max(1e-6 * abs(start), 1e-12)
-    bad = None
-    while good + step < hi:
-        if ok(good + step):
-            good += step
-            step *= 4
-        else:
-            bad = good + step
-            break
-    if bad is None:
-        if ok(hi):
-            return hi
-        bad = hi
-    for _ in range(40):
-        if bad - good <= 1e-10 * max(abs(bad), 1e-12):
-            break
-        mid = 0.5 * (good + bad)
-        if ok(mid):
-            good = mid
-        else:
-            bad = mid
-    return good
+    return largest_ok(ok, start, hi, rtol=1e-10, floor=1e-12, max_halvings=40)
 
 
 class PolyFamily(Family):

@@ -34,6 +34,7 @@ import scipy.linalg as sla
 
 from ..model.dwell import DwellGraph
 from .lmi import SolveOutcome, _sym, solve_sdp
+from .pcterms import _chol_ok, largest_ok
 
 __all__ = ["DwellProblem", "NumericGraph", "own_h_dwell", "numeric_graph"]
 
@@ -108,16 +109,6 @@ def numeric_graph(graph: DwellGraph, names: Sequence[str],
     return NumericGraph(graph, names, lbars)
 
 
-def _chol_ok(X: np.ndarray, margin: float = 0.0) -> bool:
-    try:
-        if margin > 0:
-            X = X - margin * float(np.linalg.norm(X, 2)) * np.eye(X.shape[0])
-        np.linalg.cholesky(X)
-        return True
-    except np.linalg.LinAlgError:
-        return False
-
-
 def own_h_dwell(Ps: np.ndarray, ng: NumericGraph, *, near: float | None = None,
                 hi: float, grid: int = 48) -> float:
     """The upper end of the stretch of ``h`` in ``(0, hi]`` holding ``near`` (or, without it,
@@ -158,27 +149,7 @@ def own_h_dwell(Ps: np.ndarray, ng: NumericGraph, *, near: float | None = None,
         if not good:
             return -math.inf
         start = good[-1]
-    good, step, bad = start, max(1e-6 * start, 1e-15), None
-    while good + step < hi:
-        if ok(good + step):
-            good += step
-            step *= 4
-        else:
-            bad = good + step
-            break
-    if bad is None:
-        if ok(hi):
-            return hi
-        bad = hi
-    for _ in range(60):
-        if bad - good <= 1e-12 * bad:
-            break
-        mid = 0.5 * (good + bad)
-        if ok(mid):
-            good = mid
-        else:
-            bad = mid
-    return good
+    return largest_ok(ok, start, hi)
 
 
 def _psd_floor(N: np.ndarray, floor: float) -> np.ndarray:

@@ -22,26 +22,69 @@ The cvxpy model (:class:`lmicons.solvers.pclmi.PathCompleteProblem`) and the fir
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import scipy.linalg as sla
 
 from .lmi import _sym
 
-__all__ = ["NumEdge", "edge_terms", "normalizers", "own_h_pieces", "own_kappa_pieces",
+__all__ = ["NumEdge", "largest_ok", "edge_terms", "normalizers", "own_h_pieces", "own_kappa_pieces",
            "pieces_condition"]
 
 NumEdge = tuple[int, int, int]   # (u, v, index of the mode)
 
 
 # ---------------------------------------------------------------------------- numerics
-def _chol_ok(X: np.ndarray) -> bool:
+def _chol_ok(X: np.ndarray, margin: float = 0.0) -> bool:
+    """Whether ``X`` (less ``margin ||X||_2 I``) has a Cholesky factor: a float screen only."""
     try:
+        if margin > 0:
+            X = X - margin * float(np.linalg.norm(X, 2)) * np.eye(X.shape[0])
         np.linalg.cholesky(X)
         return True
     except np.linalg.LinAlgError:
         return False
+
+
+def largest_ok(ok: Callable[[float], bool], start: float, hi: float, *, rtol: float = 1e-12,
+               floor: float = 1e-15, max_halvings: int = 60) -> float:
+    """The end of the interval ``{h in [start, hi]: ok(h)}`` (``ok(start)`` holds): a scan up
+    from ``start`` by steps growing 4x (the first ``max(1e-6 |start|, floor)``), then
+    bisection until the bracket is within ``rtol max(|end|, floor)`` (at most
+    ``max_halvings`` halvings).
+
+    A float estimate of a candidate's own level (its exact check comes later); shared by the
+    path-complete, dwell and polynomial candidates.
+
+    Examples
+    --------
+    >>> round(largest_ok(lambda h: h * h <= 2.0, 0.5, 10.0), 9)
+    1.414213562
+    >>> largest_ok(lambda h: True, 0.5, 3.0)
+    3.0
+    """
+    good, step, bad = start, max(1e-6 * abs(start), floor), None
+    while good + step < hi:
+        if ok(good + step):
+            good += step
+            step *= 4
+        else:
+            bad = good + step
+            break
+    if bad is None:
+        if ok(hi):
+            return hi
+        bad = hi
+    for _ in range(max_halvings):
+        if bad - good <= rtol * max(abs(bad), floor):
+            break
+        mid = 0.5 * (good + bad)
+        if ok(mid):
+            good = mid
+        else:
+            bad = mid
+    return good
 
 
 def pieces_condition(Ps: np.ndarray) -> float:
@@ -163,27 +206,7 @@ def own_h_pieces(Ps: np.ndarray, lbars: Sequence[np.ndarray], edges: Sequence[Nu
         if not (max(g1, g2) > 0 and ok(cand)):
             return -math.inf
         start = cand
-    good, step, bad = start, max(1e-6 * start, 1e-15), None
-    while good + step < hi:
-        if ok(good + step):
-            good += step
-            step *= 4
-        else:
-            bad = good + step
-            break
-    if bad is None:
-        if ok(hi):
-            return hi
-        bad = hi
-    for _ in range(60):
-        if bad - good <= 1e-12 * bad:
-            break
-        mid = 0.5 * (good + bad)
-        if ok(mid):
-            good = mid
-        else:
-            bad = mid
-    return good
+    return largest_ok(ok, start, hi)
 
 
 def own_kappa_pieces(Ps: np.ndarray, lbars: Sequence[np.ndarray], edges: Sequence[NumEdge],
