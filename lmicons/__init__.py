@@ -64,6 +64,7 @@ from .model.dwell import Dwell
 from .model.families import random_graph_set
 from .model.graphs import GraphSet, example_names
 from .model.sector import Coupling, Sector
+from .proofs.complex_polytope import ComplexPolytopeCertificate
 from .proofs.counterexample import Counterexample
 from .proofs.dwell import DwellCertificate
 from .proofs.linear_sector import LinearSectorCertificate
@@ -135,6 +136,7 @@ __all__ = [
     "PathCompleteResult",
     "PolynomialCertificate",
     "PolytopeCertificate",
+    "ComplexPolytopeCertificate",
     "PolytopeSearchResult",
     "LadderStep",
     "Schedule",

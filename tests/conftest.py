@@ -379,11 +379,122 @@ def fraction_polytope_oracle(d) -> bool:
         return False
 
 
+def _gauss(x):
+    """An exact Gaussian rational ``"a"``, ``"bi"``, ``"a+bi"``, ``"a-bi"`` (own parser)."""
+    if not isinstance(x, str):
+        raise TypeError(x)
+    x = x.replace(" ", "")
+    if not x.endswith("i"):
+        return (Fraction(x), Fraction(0))
+    body = x[:-1]
+    cut = max([t for t in range(1, len(body)) if body[t] in "+-"], default=0)
+    re, im = (body[:cut], body[cut:]) if cut else ("0", body)
+    return (Fraction(re), Fraction(im + "1" if im in ("", "+", "-") else im))
+
+
+def _cmul(a, b):
+    return (a[0] * b[0] - a[1] * b[1], a[0] * b[1] + a[1] * b[0])
+
+
+def _cdiv(a, b):
+    d = b[0] * b[0] + b[1] * b[1]
+    return ((a[0] * b[0] + a[1] * b[1]) / d, (a[1] * b[0] - a[0] * b[1]) / d)
+
+
+def _modulus_above(z) -> Fraction:
+    """A rational ``>= |z|``: exact for a real or imaginary ``z``, else a decimal square root
+    at 60 digits raised by 1e-50 relative (not the integer square roots lmicons uses)."""
+    import decimal
+
+    if z[0] == 0 or z[1] == 0:
+        return abs(z[0]) + abs(z[1])
+    x = z[0] * z[0] + z[1] * z[1]
+    with decimal.localcontext() as ctx:
+        ctx.prec = 60
+        r = (decimal.Decimal(x.numerator) / decimal.Decimal(x.denominator)).sqrt()
+        return Fraction(r) * (1 + Fraction(1, 10**50))
+
+
+def fraction_complex_polytope_oracle(d) -> bool:
+    """Re-prove a *complex* polytope certificate file dictionary with Python Fractions only
+    (no lmicons code, no numpy): Gaussian rationals parsed by its own parser, the complex
+    rank of the vertices by Gaussian elimination over ``Q[i]``, every identity ``A_s v_j =
+    sum c v_k`` over ``Q[i]``, and every ``sum |c| <= lambda`` with the moduli bounded by
+    decimal square roots."""
+    try:
+        h, lam = Fraction(d["h"]), Fraction(d["lambda"])
+        if not isinstance(d["h"], str) or not isinstance(d["lambda"], str):
+            return False
+        gsd = d["graph_set"]
+        n = len(gsd["nodes"])
+        N = n - 1
+        if n < 2 or not h > 0 or not 0 <= lam < 1:
+            return False
+        V = [[_gauss(x) for x in v] for v in d["vertices"]]
+        M = len(V)
+        if M == 0 or any(len(v) != N for v in V):
+            return False
+        R = [[V[j][i] for j in range(M)] for i in range(N)]
+        rank, col, zero = 0, 0, (Fraction(0), Fraction(0))
+        while rank < N and col < M:
+            piv = next((r for r in range(rank, N) if R[r][col] != zero), None)
+            if piv is None:
+                col += 1
+                continue
+            R[rank], R[piv] = R[piv], R[rank]
+            for r in range(N):
+                if r != rank and R[r][col] != zero:
+                    f = _cdiv(R[r][col], R[rank][col])
+                    R[r] = [(a[0] - m[0], a[1] - m[1])
+                            for a, m in zip(R[r], [_cmul(f, b) for b in R[rank]], strict=True)]
+            rank, col = rank + 1, col + 1
+        if rank != N:
+            return False
+        graphs, coeffs = gsd["graphs"], d["coefficients"]
+        if set(coeffs) != set(graphs):
+            return False
+        for g, spec in graphs.items():
+            A = [[Fraction(x) for x in row] for row in spec["adjacency"]]
+            if any(not isinstance(x, str) for row in spec["adjacency"] for x in row):
+                return False
+            if any(A[i][j] < 0 for i in range(n) for j in range(n) if i != j):
+                return False
+            L = [[(sum(A[i][k] for k in range(n) if k != i) if i == j else -A[i][j])
+                  for j in range(n)] for i in range(n)]
+            Lr = [[L[i][j] - L[n - 1][j] for j in range(N)] for i in range(N)]
+            rows = coeffs[g]
+            if len(rows) != M:
+                return False
+            for v, row in zip(V, rows, strict=True):
+                ks = [k for k, _ in row]
+                if len(set(ks)) != len(ks) or any(not 1 <= k <= M for k in ks):
+                    return False
+                img = [(v[i][0] - h * sum(Lr[i][k] * v[k][0] for k in range(N)),
+                        v[i][1] - h * sum(Lr[i][k] * v[k][1] for k in range(N)))
+                       for i in range(N)]
+                comb = [zero] * N
+                total = Fraction(0)
+                for k, c in row:
+                    c = _gauss(c)
+                    total += _modulus_above(c)
+                    comb = [(a[0] + b[0], a[1] + b[1]) for a, b in
+                            zip(comb, [_cmul(c, x) for x in V[k - 1]], strict=True)]
+                if img != comb or total > lam:
+                    return False
+        return True
+    except (KeyError, TypeError, ValueError, ZeroDivisionError, AttributeError):
+        return False
+
+
 def independent_check_certificate(cert) -> bool:
-    """:func:`independent_check` (quadratic), :func:`independent_check_polynomial` or
-    :func:`fraction_polytope_oracle` applied to an lmicons certificate's data."""
+    """:func:`independent_check` (quadratic), :func:`independent_check_polynomial`,
+    :func:`fraction_polytope_oracle` or :func:`fraction_complex_polytope_oracle` applied to an
+    lmicons certificate's data."""
     if hasattr(cert, "vertices"):
-        return fraction_polytope_oracle(cert.to_dict())
+        d = cert.to_dict()
+        if d["format"].startswith("lmicons-complex-polytope"):
+            return fraction_complex_polytope_oracle(d)
+        return fraction_polytope_oracle(d)
     if hasattr(cert, "conditions"):
         return independent_check_polynomial(cert)
     return independent_check(cert.graph_set.adjacency, cert.h, cert.rho_c, cert.kappa, cert.P)

@@ -254,12 +254,13 @@ def test_vertices_must_span():
 
 
 # ---------------------------------------------------------------------------- where it applies
-def test_complex_leading_eigenvalue_is_reported():
-    """A directed ring's DT map has a complex leading pair: no certificate, and the reason
-    says why (numpy confirms the pair)."""
+def test_complex_leading_eigenvalue_gives_the_complex_kind():
+    """A directed ring's DT map has a complex leading pair (numpy confirms it): the real kind
+    does not apply, and the certificate is a balanced complex polytope (the complex kind's
+    own tests are tests/test_complex_polytope.py)."""
     gs = lmicons.GraphSet.example("directed-ring-6")
     cert, why = polytope_certificate(gs, "0.9", [("DT", "ring")])
-    assert cert is None and "complex" in why
+    assert isinstance(cert, lmicons.ComplexPolytopeCertificate) and cert.check().valid
     ev = np.linalg.eigvals(_float_maps(gs, 0.9)[0])
     lead = ev[np.argmax(abs(ev))]
     assert abs(lead.imag) > 1e-3

@@ -27,6 +27,7 @@ from typing import Any
 from ..errors import CertificateError
 from ..model.graphs import GraphSet
 from ..model.sector import Sector
+from .complex_polytope import COMPLEX_POLYTOPE_FORMAT, ComplexPolytopeCertificate
 from .exact import fraction_str
 from .jsonio import VERSION, JSONFile, exact_rational
 from .pathcomplete import PATHCOMPLETE_FORMAT, PathCompleteCertificate
@@ -46,7 +47,8 @@ LINEAR_SECTOR_FORMAT = "lmicons-linear-sector-certificate/1"
 #: opposite), nor a sector certificate (it proves the gains of its own sector, not gain 1: a
 #: valid certificate of [1/4, 1/2] at h says nothing about f(z) = z at h), nor a wrapper.
 LINEAR_KINDS: tuple[type, ...] = (Certificate, PolynomialCertificate, PolytopeCertificate,
-                                  StochasticCertificate, PathCompleteCertificate)
+                                  ComplexPolytopeCertificate, StochasticCertificate,
+                                  PathCompleteCertificate)
 
 # the file formats of LINEAR_KINDS (the registry of lmicons.proofs.registry holds these and more;
 # it imports this module, so the wrapper keeps its own short table)
@@ -54,6 +56,7 @@ _LINEAR_FORMATS: dict[str, type] = {
     FORMAT: Certificate, POLYNOMIAL_FORMAT: PolynomialCertificate,
     POLYTOPE_FORMAT: PolytopeCertificate, STOCHASTIC_FORMAT: StochasticCertificate,
     PATHCOMPLETE_FORMAT: PathCompleteCertificate,
+    COMPLEX_POLYTOPE_FORMAT: ComplexPolytopeCertificate,
 }
 
 

@@ -27,35 +27,25 @@ only; nothing in the check depends on it.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
-import flint
-
 from ..counterexamples.cycles import cycle_str, parse_cycle, step_to_list
 from ..errors import ArgumentError, CertificateError, GraphSetError
 from ..model.graphs import GraphSet
-from ..model.subspace import rational_reduced
-from .exact import fmpq_matrix, fraction_str, identity
-from .jsonio import VERSION, ConsensusOnly, JSONFile, exact_rational, matrix_strings
-from .verify import CheckResult, LMICheck
+from .absco import verify_absco
+from .exact import fraction_str
+from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings
+from .quadratic import alpha_lower_bound
+from .verify import CheckResult
 
-__all__ = ["POLYTOPE_FORMAT", "PolytopeCertificate", "verify_polytope"]
+__all__ = ["POLYTOPE_FORMAT", "PolytopeCertificate", "PolytopeRates", "verify_polytope"]
 
 POLYTOPE_FORMAT = "lmicons-polytope-certificate/1"
 
 Matrix = tuple[tuple[Fraction, ...], ...]
-
-
-def _q(x: Fraction) -> flint.fmpq:
-    return flint.fmpq(x.numerator, x.denominator)
-
-
-def _frac(v: flint.fmpq) -> Fraction:
-    return Fraction(int(v.p), int(v.q))
 
 
 def verify_polytope(
@@ -86,7 +76,9 @@ def verify_polytope(
     CheckResult
         Valid iff every identity holds exactly, every row's ``sum |c_k| <= lam``, ``lam < 1``
         and the vertices have rank ``N``. ``checks`` holds one entry per graph (its
-        ``positive_definite`` field means "passed").
+        ``positive_definite`` field means "passed"). The check is
+        :func:`lmicons.proofs.absco.verify_absco`, the one both polytope kinds share, on the
+        nonzero coefficients of each row.
 
     Examples
     --------
@@ -105,74 +97,64 @@ def verify_polytope(
     >>> print(verify_polytope(gs, F(1, 2), F(1, 2), V, {"P3": C}).reason)
     DT P3: (I - h Lrat) v_3 != sum_k c_k v_k (component 2 differs by -1/2)
     """
-    t0 = time.perf_counter()
-    h, lam = Fraction(h), Fraction(lam)
-    N = gs.dim
-    names = list(gs.graph_names)
-
-    def bad(reason: str, checks: Sequence[LMICheck] = ()) -> CheckResult:
-        return CheckResult(False, reason, tuple(checks), time.perf_counter() - t0)
-
-    if h <= 0:
-        return bad(f"h = {fraction_str(h)} is not > 0")
-    if not 0 <= lam < 1:
-        return bad(f"lambda = {fraction_str(lam)} is not in [0, 1): the polytope norm would "
-                   "not prove contraction")
     M = len(vertices)
-    if M == 0 or any(len(v) != N for v in vertices):
-        return bad(f"the vertices must be a non-empty list of vectors of length N = {N}")
-    V = fmpq_matrix([[vertices[j][i] for j in range(M)] for i in range(N)])  # N x M
-    rank = V.rank()
-    if rank != N:
-        return bad(f"the {M} vertices span a subspace of dimension {rank} < N = {N}: "
-                   "absco(V) has empty interior and its gauge is not a norm")
-    unknown = sorted(set(coefficients) - set(names))
-    if unknown:
-        return bad(f"coefficients for unknown graph(s) {', '.join(unknown)} (graphs of "
-                   f"{gs.name!r}: {', '.join(names)})")
-    missing = [g for g in names if g not in coefficients]
-    if missing:
-        return bad(f"no coefficients for graph(s) {', '.join(missing)}: every DT mode needs "
-                   "one row per vertex")
-    hq = _q(h)
-    checks: list[LMICheck] = []
-    worst = Fraction(0)
-    for name, Lr in zip(names, rational_reduced(gs), strict=True):
-        rows = coefficients[name]
-        if len(rows) != M:
-            return bad(f"DT {name}: {len(rows)} coefficient rows for {M} vertices", checks)
-        for j, row in enumerate(rows):
-            if len(row) != M:
-                return bad(f"DT {name}: the coefficients of vertex {j + 1} have length "
-                           f"{len(row)}, expected {M}", checks)
-        C = fmpq_matrix([[rows[j][k] for j in range(M)] for k in range(M)])  # column j
-        A = identity(N) - Lr * hq
-        lhs = A * V
-        rhs = V * C
-        if lhs != rhs:
-            j, i = next((j, i) for j in range(M) for i in range(N) if lhs[i, j] != rhs[i, j])
-            checks.append(LMICheck(f"DT {name}: A V = V C", False, "exact (fmpq)"))
-            return bad(f"DT {name}: (I - h Lrat) v_{j + 1} != sum_k c_k v_k (component {i + 1} "
-                       f"differs by {fraction_str(_frac(lhs[i, j] - rhs[i, j]))})", checks)
-        sums = [sum((abs(Fraction(rows[j][k])) for k in range(M)), Fraction(0))
-                for j in range(M)]
-        jmax = max(range(M), key=lambda j: sums[j])
-        worst = max(worst, sums[jmax])
-        if sums[jmax] > lam:
-            checks.append(LMICheck(f"DT {name}: sum |c| <= lambda", False, "exact (fmpq)"))
-            return bad(f"DT {name}: the coefficients of vertex {jmax + 1} sum to "
-                       f"{float(sums[jmax]):.12g} > lambda = {float(lam):.12g} in absolute "
-                       "value", checks)
-        checks.append(LMICheck(f"DT {name}: A V = V C, |C|_1 <= lambda", True,
-                               f"exact (fmpq), max column sum ~ {float(sums[jmax]):.12g}"))
-    return CheckResult(True, f"every DT map maps the {M} vertices into lambda absco(V) "
-                             f"exactly (largest coefficient sum {float(worst):.12g} <= lambda "
-                             f"= {float(lam):.12g} < 1) and the vertices span R^{N}",
-                       tuple(checks), time.perf_counter() - t0)
+    names = set(gs.graph_names)
+    # the dense rows of this format, as the sparse rows of the common check
+    sparse: dict[str, list[list[tuple[int, Fraction, Fraction]]]] = {}
+    zero = Fraction(0)
+    for name, grows in coefficients.items():
+        if name in names and len(grows) == M:
+            for j, row in enumerate(grows):
+                if len(row) != M:
+                    return CheckResult(False, f"DT {name}: the coefficients of vertex {j + 1} "
+                                              f"have length {len(row)}, expected {M}")
+        sparse[name] = [[(k, Fraction(c), zero) for k, c in enumerate(row) if c]
+                        for row in grows]
+    return verify_absco(gs, h, lam, vertices, sparse)
+
+
+class PolytopeRates:
+    """The rates a polytope norm proves (a mixin of both polytope kinds): with
+    ``||I - h F_s||_V <= lambda`` for every DT map, ``||y||_V`` shrinks by ``lambda`` per DT
+    step at ``h`` and by ``exp(-(1 - lambda) tau / h)`` along a CT flow of duration ``tau``
+    (proofs/README.md, "Polytope certificates"). In lmicons' units (those of a quadratic
+    certificate: ``|y| ~ exp(-rho_c t_c) kappa^(t_d / 2)``) that is ``rho_c = (1 - lambda) /
+    h`` and ``kappa = lambda^2``.
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> from fractions import Fraction as F
+    >>> cert = PolytopeCertificate(GraphSet.example("path-3"), F(1, 2), F(1, 2),
+    ...     ((F(1), F(0)), (F(0), F(1)), (F(1), F(1))),
+    ...     (("P3", ((0, 0, F(1, 2)), (0, F(-1, 2), 0), (F(1, 2), 0, 0))),))
+    >>> cert.rho_c, cert.kappa, round(cert.alpha, 9)      # min(1, -ln(1/2))
+    (Fraction(1, 1), Fraction(1, 4), 0.693147181)
+    """
+
+    h: Fraction
+    lam: Fraction
+
+    @property
+    def rho_c(self) -> Fraction:
+        """The CT rate ``(1 - lambda) / h`` (|y| ~ exp(-rho_c t) along every CT flow)."""
+        return (1 - Fraction(self.lam)) / Fraction(self.h)
+
+    @property
+    def kappa(self) -> Fraction:
+        """The DT factor ``lambda^2`` in quadratic units (|y| ~ lambda^t per DT step)."""
+        return Fraction(self.lam) ** 2
+
+    @property
+    def alpha(self) -> float:
+        """Lower bound of the combined rate ``min(rho_c, -ln(kappa) / 2)`` (float)."""
+        if self.lam == 0:
+            return float(self.rho_c)
+        return alpha_lower_bound(self.rho_c, self.kappa)
 
 
 @dataclass(frozen=True)
-class PolytopeCertificate(ConsensusOnly, JSONFile):
+class PolytopeCertificate(PolytopeRates, JSONFile):
     """An exactly checkable invariant-polytope (extremal polytope norm) certificate.
 
     Attributes
@@ -228,7 +210,8 @@ class PolytopeCertificate(ConsensusOnly, JSONFile):
                 f"every DT map at h = {h} has norm <= lambda = {fraction_str(self.lam)} < 1 in "
                 f"the polytope norm of the {self.n_vertices} vertices below, so the DT family's "
                 f"joint spectral radius is <= lambda, and the convex norm also contracts every "
-                f"DT map at h' <= h and every CT flow (proofs/README.md).")
+                f"DT map at h' <= h and every CT flow, at the rate (1 - lambda)/h = "
+                f"{float(self.rho_c):.10g} (proofs/README.md).")
 
     def check(self) -> CheckResult:
         """Re-prove the certificate exactly (no solver): :func:`verify_polytope`."""

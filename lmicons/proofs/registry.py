@@ -18,6 +18,8 @@ Every kind of proof lmicons writes is its own module with its own file format, i
   (``lmicons-linear-sector-certificate/1``);
 * :mod:`lmicons.proofs.polytope` - invariant-polytope (extremal polytope norm) certificates
   (``lmicons-polytope-certificate/1``);
+* :mod:`lmicons.proofs.complex_polytope` - balanced complex polytope norms, for cycles whose
+  leading eigenvalue is a complex pair (``lmicons-complex-polytope-certificate/1``);
 * :mod:`lmicons.proofs.stochastic` - the stochastic bound ``h < 1/d_max`` with a spanning tree in
   every graph (``lmicons-stochastic-certificate/1``);
 * :mod:`lmicons.proofs.dwell` - switching with dwell times: multiple quadratic Lyapunov functions
@@ -39,6 +41,7 @@ from typing import Any
 from ..counterexamples.cycles import CycleCheck
 from ..counterexamples.dwell import DWELL_COUNTEREXAMPLE_FORMAT, DwellCounterexample
 from ..errors import CertificateError
+from .complex_polytope import COMPLEX_POLYTOPE_FORMAT, ComplexPolytopeCertificate
 from .counterexample import COUNTEREXAMPLE_FORMAT, Counterexample
 from .dwell import DWELL_FORMAT, DwellCertificate
 from .jsonio import read_json
@@ -69,6 +72,7 @@ KINDS: dict[str, Any] = {
     SECTOR_COUNTEREXAMPLE_FORMAT: SectorCounterexample,
     LINEAR_SECTOR_FORMAT: LinearSectorCertificate,
     POLYTOPE_FORMAT: PolytopeCertificate,
+    COMPLEX_POLYTOPE_FORMAT: ComplexPolytopeCertificate,
     STOCHASTIC_FORMAT: StochasticCertificate,
     DWELL_FORMAT: DwellCertificate,
     DWELL_COUNTEREXAMPLE_FORMAT: DwellCounterexample,
@@ -76,8 +80,8 @@ KINDS: dict[str, Any] = {
 
 ProofFile = (Certificate | PolynomialCertificate | Counterexample | SectorCertificate
              | SectorCounterexample | LinearSectorCertificate | PolytopeCertificate
-             | StochasticCertificate | PathCompleteCertificate | DwellCertificate
-             | DwellCounterexample)
+             | ComplexPolytopeCertificate | StochasticCertificate | PathCompleteCertificate
+             | DwellCertificate | DwellCounterexample)
 
 
 #: The keys that make a file without ``"format"`` a (first-format) quadratic certificate:

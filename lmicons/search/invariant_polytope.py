@@ -34,18 +34,18 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
-import flint
 import numpy as np
 
 from ..counterexamples.cycles import cycle_str, parse_cycle
 from ..errors import ArgumentError
 from ..model.graphs import GraphSet
 from ..model.subspace import rational_reduced
-from ..proofs.exact import float_above, fmpq_matrix, fraction_str, identity, round_up
+from ..proofs.complex_polytope import ComplexPolytopeCertificate
+from ..proofs.exact import float_above, fraction_str, round_up
 from ..proofs.exact import to_level as _to_level
 from ..proofs.jsonio import now
 from ..proofs.polytope import PolytopeCertificate
-from ..solvers.polytope_lp import Membership
+from .polytope_exact import ExactPolytope, exact_step
 from .polytope_growth import Growth, complement, orbit, work_summary
 
 __all__ = ["PolytopeAttempt", "build_polytope", "cycle_crossing", "leading_eigenvalue",
@@ -104,18 +104,21 @@ def leading_eigenvalue(gs: GraphSet, h: object, cycle: Any
     -------
     (complex, float, numpy.ndarray or None, str)
         The leading eigenvalue ``mu`` of ``T = A_k ... A_1`` (basis ``y_i = x_i - x_n``), the
-        ratio ``|mu_2| / |mu|`` of the next modulus to it, the real eigenvector (2-norm 1)
-        when ``mu`` is real and strictly dominant (else None), and a sentence saying which.
+        ratio ``|mu_2| / |mu|`` of the next modulus to it (for a complex pair: the next one
+        after ``conj(mu)``), its eigenvector (2-norm 1; real for a real ``mu``, complex for a
+        complex pair, then for ``mu`` with ``Im mu > 0``) when ``mu`` is strictly dominant
+        (else None), and a sentence saying which.
 
     Examples
     --------
     >>> gs = GraphSet.example("directed-switching-pair")
     >>> mu, ratio, v, why = leading_eigenvalue(gs, "0.8", [("DT", "G1"), ("DT", "G2")])
-    >>> v is not None, round(mu.imag, 12)
+    >>> v is not None and not np.iscomplexobj(v), round(mu.imag, 12)
     (True, 0.0)
-    >>> ring = GraphSet.example("directed-ring-6")
-    >>> leading_eigenvalue(ring, "0.5", [("DT", "ring")])[3][:39]
-    'the leading eigenvalue is complex (mu ='
+    >>> ring = GraphSet.example("directed-ring-6")     # 1 - h (1 - w), |.| = cos(pi/6)
+    >>> mu, ratio, v, why = leading_eigenvalue(ring, "0.5", [("DT", "ring")])
+    >>> round(abs(mu), 6), round(ratio, 6), np.iscomplexobj(v), why[:26]
+    (0.866025, 0.57735, True, 'complex, simple leading pa')
     """
     hq = _to_level(h, "h")
     _, idx = _dt_indices(gs, cycle)
@@ -128,15 +131,27 @@ def leading_eigenvalue(gs: GraphSet, h: object, cycle: Any
     mod = abs(mu)
     if mod == 0 or not math.isfinite(mod):
         return mu, math.nan, None, f"the cycle's transition matrix has spectral radius {mod}"
-    ratio = float(abs(ev[order[1]]) / mod) if N > 1 else 0.0
-    if abs(mu.imag) > _REAL * mod:
-        return mu, ratio, None, (f"the leading eigenvalue is complex (mu = {mu:.6g}): the real "
-                                 "invariant-polytope algorithm does not apply (a complex "
-                                 "balanced polytope would be needed)")
+    pair = abs(mu.imag) > _REAL * mod
+    if pair:
+        # the leading pair mu, conj(mu): the one with Im > 0, and the next modulus after both
+        top = [t for t in order[:2] if ev[t].imag > 0] or [order[0]]
+        mu = complex(ev[top[0]])
+        rest = [t for t in order if abs(ev[t] - mu) > _REAL * mod
+                and abs(ev[t] - mu.conjugate()) > _REAL * mod]
+        ratio = float(abs(ev[rest[0]]) / mod) if rest else 0.0
+        if len(rest) < N - 2:
+            return mu, 1.0, None, (f"the leading pair mu = {mu:.6g} is not simple: no unique "
+                                   "leading eigenvector to start from")
+    else:
+        ratio = float(abs(ev[order[1]]) / mod) if N > 1 else 0.0
     if ratio > 1 - _GAP:
-        return mu, ratio, None, (f"the leading eigenvalue mu = {mu.real:.10g} is not strictly "
-                                 f"dominant (|mu_2|/|mu| = {ratio:.10g}): no unique leading "
-                                 "eigenvector to start from")
+        kind = f"pair mu = {mu:.6g}, conj(mu)" if pair else f"eigenvalue mu = {mu.real:.10g}"
+        return mu, ratio, None, (f"the leading {kind} is not strictly dominant (|mu_2|/|mu| = "
+                                 f"{ratio:.10g}): no unique leading eigenvector to start from")
+    if pair:
+        v = W[:, top[0]] / np.linalg.norm(W[:, top[0]])
+        return mu, ratio, v, (f"complex, simple leading pair mu = {mu:.10g} and its "
+                              f"conjugate, |mu_3|/|mu| = {ratio:.3g}")
     v = np.real(W[:, order[0]])
     v = v / np.linalg.norm(v)
     return complex(mu.real, 0.0), ratio, v, (f"real, simple leading eigenvalue mu = "
@@ -234,86 +249,6 @@ class PolytopeAttempt:
                 "rho": self.rho, "lambda": self.lam, "seconds": self.seconds}
 
 
-def _dyadic(x: float, k: int) -> Fraction:
-    return Fraction(round(math.ldexp(x, k))) / (1 << k) if k >= 0 else \
-        Fraction(round(math.ldexp(x, k))) * (1 << -k)
-
-
-def _round_vertices(V: np.ndarray, bits: int) -> list[list[Fraction]]:
-    out = []
-    for j in range(V.shape[1]):
-        v = V[:, j]
-        e = math.frexp(float(np.max(np.abs(v))))[1]
-        out.append([_dyadic(float(x), bits - e) for x in v])
-    return out
-
-
-def _basis(Vf: np.ndarray, order: Sequence[int]) -> list[int]:
-    """Up to N columns of ``Vf``: first those in ``order`` that add a direction, then the
-    columns with the largest component outside the span (pivoted Gram-Schmidt, all columns
-    measured at once: ``O(N M)`` per added column)."""
-    N, M = Vf.shape
-    chosen: list[int] = []
-    Q = np.zeros((N, 0))
-    for j in order:
-        x = Vf[:, j]
-        r = x - Q @ (Q.T @ x)
-        if np.linalg.norm(r) > 1e-8 * np.linalg.norm(x):
-            chosen.append(int(j))
-            Q = np.hstack([Q, (r / np.linalg.norm(r))[:, None]])
-        if len(chosen) == N:
-            return chosen
-    size = np.maximum(np.linalg.norm(Vf, axis=0), 1e-300)
-    while len(chosen) < N:
-        R = Vf - Q @ (Q.T @ Vf)
-        rel = np.linalg.norm(R, axis=0) / size
-        rel[chosen] = -1.0
-        j = int(np.argmax(rel))
-        if rel[j] <= 0:
-            break
-        chosen.append(j)
-        Q = np.hstack([Q, (R[:, j] / np.linalg.norm(R[:, j]))[:, None]])
-    return chosen
-
-
-_ZERO = Fraction(0)
-
-
-def _exact_coefficients(Vq: flint.fmpq_mat, Vf: np.ndarray, w: flint.fmpq_mat,
-                        rep: Membership | None, fallback: list[int]
-                        ) -> tuple[tuple[Fraction, ...], Fraction, bool, bool]:
-    """Exact ``c`` with ``V c = w``: solved on the support of the float representation
-    ``rep`` (largest coefficients first), completed to a basis; the fixed basis ``fallback``
-    when that system is singular. (c, sum |c|, used the fallback, the support was
-    completed)."""
-    N, M = Vf.shape
-    tries = []
-    support = 0
-    if rep is not None and rep.cols.size:
-        scale = max(float(np.max(np.abs(rep.coef))), 1e-300)
-        keep = np.abs(rep.coef) > 1e-13 * scale
-        cols, coef = rep.cols[keep], rep.coef[keep]
-        order = [int(j) for j in cols[np.argsort(-np.abs(coef), kind="stable")]]
-        support = len(order)
-        tries.append((_basis(Vf, order), False))
-    tries.append((fallback, True))
-    for cols, fb in tries:
-        if len(cols) != N:
-            continue
-        S = flint.fmpq_mat(N, N, [Vq[i, j] for i in range(N) for j in cols])
-        try:
-            x = S.solve(w)
-        except ZeroDivisionError:
-            continue
-        c = [_ZERO] * M
-        total = _ZERO
-        for t, j in enumerate(cols):
-            c[j] = Fraction(int(x[t, 0].p), int(x[t, 0].q))
-            total += abs(c[j])
-        return tuple(c), total, fb, not fb and support < N
-    raise ZeroDivisionError("no nonsingular basis of vertices")   # vertices span: unreachable
-
-
 def build_polytope(
     gs: GraphSet,
     h: object,
@@ -406,12 +341,18 @@ def build_polytope(
     N = gs.dim
     if not 0 <= margin < 1:
         raise ArgumentError(f"margin must be in [0, 1), got {margin}")
+    cplx = bool(np.iscomplexobj(v0))
     A = [np.eye(N) - float(hq) * L for L in lrats]
     scale = r + margin * (1 - r)
     B = [a / scale for a in A]
     growth = Growth(B, max_vertices=max_vertices, max_generations=max_generations,
-                     max_lps=max_lps, tol=tol)
-    status = growth.grow(growth.add(orbit(B, idx, v0)))
+                    max_lps=max_lps, tol=tol, complex=cplx)
+    start = orbit(B, idx, v0)
+    if cplx:
+        # the maps are real: the conjugate orbit belongs to conj(mu); with it the polytope
+        # is its own conjugate, which a real extremal norm can always be taken to be
+        start += orbit(B, idx, v0.conj())
+    status = growth.grow(growth.add(start))
     extra = 0
     if status is None and complement(growth.poly.V, N).shape[1]:
         # the orbit spans a common invariant subspace (e.g. one eigenvector of a single
@@ -435,54 +376,58 @@ def build_polytope(
                     "dimensions (a common invariant subspace): its gauge is not a norm",
                     vertices=M, generations=gens, lps=lps, rho=r)
     # exact step: dyadic vertices, exact maps, every membership re-solved exactly on the
-    # support the float growth found for it (no LP is solved again)
-    Vrat = _round_vertices(Vf, bits)
-    Vr = np.array([[float(x) for x in v] for v in Vrat]).T
-    Vq = fmpq_matrix([[Vrat[j][i] for j in range(M)] for i in range(N)])
-    if Vq.rank() != N:
-        return fail("the rounded vertices do not span R^N", vertices=M, generations=gens,
-                    lps=lps, rho=r)
-    fallback = _basis(Vr, range(M))
-    hf = flint.fmpq(hq.numerator, hq.denominator)
-    coeffs = []
-    worst = Fraction(0)
-    n_fallback = n_completed = 0
-    for name, Lq, reps in zip(gs.graph_names, rational_reduced(gs), growth.reps, strict=True):
-        Aq = identity(N) - Lq * hf
-        W = Aq * Vq
-        rows = []
-        for j in range(M):
-            c, total, fb, completed = _exact_coefficients(
-                Vq, Vr, flint.fmpq_mat(N, 1, [W[i, j] for i in range(N)]), reps[j], fallback)
-            n_fallback += fb
-            n_completed += completed
-            worst = max(worst, total)
-            rows.append(c)
-        coeffs.append((name, tuple(rows)))
-    lam = round_up(float_above(worst), 12)
+    # support the float growth found for it (no LP or SOCP is solved again)
+    ex = exact_step(gs, hq, Vf, growth.reps, bits)
     stats = {"vertices": M, "generations": gens, "lps": lps, "rho": r}
+    if isinstance(ex, str):
+        return fail(ex, **stats)
+    lam = round_up(float_above(ex.worst), 12)
     if lam >= 1:
-        return fail(f"the largest exact coefficient sum is {float(worst):.15g}: no room below "
-                    "1 after rounding (build further below the crossing)", **stats)
-    how = (f"invariant polytope (Guglielmi-Protasov) from the cycle's leading eigenvector, "
-           f"{M} vertices" + (f" ({extra} added across a common invariant subspace)" if extra
-                               else "")
+        return fail(f"the largest exact coefficient sum is {float(ex.worst):.15g}: no room "
+                    "below 1 after rounding (build further below the crossing)", **stats)
+    how = ((f"balanced complex polytope (Guglielmi-Wirth-Zennaro) from the cycle's leading "
+            f"eigenvectors (a complex pair), {M} complex vertices" if cplx else
+            f"invariant polytope (Guglielmi-Protasov) from the cycle's leading eigenvector, "
+            f"{M} vertices")
+           + (f" ({extra} added across a common invariant subspace)" if extra else "")
            + (f" ({growth.dropped} of the {grown} grown dropped as interior)"
               if growth.dropped else "")
            + f", {gens} generations, {lps} membership tests "
            f"({work_summary(growth.poly.counts)}); "
            f"dyadic vertices ({bits} bits), "
            f"memberships re-solved exactly on the supports the float growth found"
-           + (f" ({n_completed} degenerate supports completed to a basis of vertices)"
-              if n_completed else "")
-           + (f" ({n_fallback} on a fixed basis of vertices)" if n_fallback else ""))
-    cert = PolytopeCertificate(gs, hq, lam, tuple(tuple(v) for v in Vrat), tuple(coeffs),
-                               cycle=steps, method=how, created=now())
+           + (f" ({ex.completed} degenerate supports completed to a basis of vertices)"
+              if ex.completed else "")
+           + (f" ({ex.fallback} on a fixed basis of vertices)" if ex.fallback else ""))
+    cert = _certificate(gs, hq, lam, ex, steps, how)
     chk = cert.check()
     if not chk.valid:
         return fail(f"the rounded polytope fails its exact check: {chk.reason}", **stats)
     return PolytopeAttempt(hq, cert, f"certified: {chk.reason}", M, gens, lps, r, float(lam),
                            time.perf_counter() - t0)
+
+
+def _certificate(gs: GraphSet, h: Fraction, lam: Fraction, ex: ExactPolytope, steps: tuple,
+                 how: str) -> PolytopeCertificate | ComplexPolytopeCertificate:
+    """The certificate of the exact data: the real kind (dense rows) or the complex one."""
+    M = len(ex.re)
+    if ex.im is None:
+        coeffs = []
+        for name, rows in ex.rows.items():
+            dense = []
+            for row in rows:
+                c = [Fraction(0)] * M
+                for k, a, _ in row:
+                    c[k] = a
+                dense.append(tuple(c))
+            coeffs.append((name, tuple(dense)))
+        return PolytopeCertificate(gs, h, lam, tuple(tuple(v) for v in ex.re), tuple(coeffs),
+                                   cycle=steps, method=how, created=now())
+    verts = tuple(tuple(zip(vr, vi, strict=True)) for vr, vi in zip(ex.re, ex.im, strict=True))
+    coeffs_c = tuple((name, tuple(tuple((k, (a, b)) for k, a, b in row) for row in rows))
+                     for name, rows in ex.rows.items())
+    return ComplexPolytopeCertificate(gs, h, lam, verts, coeffs_c, cycle=steps, method=how,
+                                      created=now())
 
 
 def polytope_certificate(gs: GraphSet, h: object, cycle: Any, **options: Any
@@ -508,10 +453,12 @@ def polytope_certificate(gs: GraphSet, h: object, cycle: Any, **options: Any
 
     Examples
     --------
+    A directed ring's DT map has a complex leading pair: a balanced complex polytope.
+
     >>> ring = GraphSet.example("directed-ring-6")
     >>> cert, why = polytope_certificate(ring, "0.5", [("DT", "ring")], max_attempts=2)
-    >>> cert is None, why[:31]
-    (True, 'the leading eigenvalue is compl')
+    >>> type(cert).__name__, cert.check().valid
+    ('ComplexPolytopeCertificate', True)
     """
     options = {k: v for k, v in options.items() if k not in _SEARCH_OPTIONS}
     a = build_polytope(gs, h, cycle, **options)

@@ -2,13 +2,18 @@
 
 :class:`Growth` grows ``absco(V)`` from a cycle's eigenvector orbit (:func:`orbit`) under the
 scaled maps ``B_s`` (Guglielmi and Protasov, Found. Comput. Math. 13(1), 37-97, 2013): every
-generation tests the images of the newest vertices, most likely outside first (by the
-facet lower bounds of :class:`lmicons.solvers.polytope_lp.AbscoNorm`), and keeps those outside as
-new vertices, until none is outside or a work budget (vertices, generations, membership tests)
-is spent. For every vertex and mode it keeps the representation of the image found when it
-was tested, which :func:`lmicons.search.invariant_polytope.build_polytope` re-solves exactly; once
-invariant, :meth:`Growth.prune` drops the vertices strictly inside the others (Mejstrik,
-"Improved invariant polytope algorithm and applications", ACM TOMS 46(3), 2020).
+generation tests the images of the newest vertices, most likely outside first (by the lower
+bounds of the membership engine), and keeps those outside as new vertices, until none is
+outside or a work budget (vertices, generations, membership tests) is spent. The same growth
+serves both fields: real vertices with real coefficients (the LPs of
+:class:`lmicons.solvers.polytope_lp.AbscoNorm`) and complex vertices with complex coefficients,
+the balanced complex polytopes of Guglielmi, Wirth and Zennaro (SIAM J. Matrix Anal. Appl.
+27(3), 2005), whose memberships are the SOCPs of
+:class:`lmicons.solvers.polytope_socp.ComplexAbscoNorm`. For every vertex and mode it keeps the
+representation of the image found when it was tested, which the exact step
+(:mod:`lmicons.search.polytope_exact`) re-solves exactly; once invariant, :meth:`Growth.prune`
+drops the vertices strictly inside the others (Mejstrik, "Improved invariant polytope algorithm
+and applications", ACM TOMS 46(3), 2020).
 
 Everything here is floating point: a proposal that the exact step checks.
 """
@@ -20,6 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..solvers.polytope_lp import AbscoNorm, Membership
+from ..solvers.polytope_socp import ComplexAbscoNorm
 
 __all__ = ["Growth", "complement", "orbit", "work_summary"]
 
@@ -27,14 +33,21 @@ __all__ = ["Growth", "complement", "orbit", "work_summary"]
 _INTERIOR = 1e-9
 
 
+def _same_up_to_phase(x: np.ndarray, u: np.ndarray) -> bool:
+    """``x = e^(i theta) u`` (``x = +-u`` for real vectors), to rounding."""
+    d = np.vdot(u, x)
+    phase = d / abs(d) if abs(d) > 0 else 1.0
+    return bool(np.max(np.abs(x - phase * u)) <= 1e-9 * np.max(np.abs(x)))
+
+
 def orbit(B: Sequence[np.ndarray], idx: Sequence[int], v0: np.ndarray) -> list[np.ndarray]:
-    """``v0`` and its images along the cycle (the leading eigenvectors of its shifts)."""
+    """``v0`` and its images along the cycle (the leading eigenvectors of its shifts), each
+    once up to a unimodular factor (a sign for real vectors)."""
     verts = [v0]
     x = v0
     for i in idx[:-1]:
         x = B[i] @ x
-        if all(min(np.max(np.abs(x - u)), np.max(np.abs(x + u))) > 1e-9 * np.max(np.abs(x))
-               for u in verts):
+        if not any(_same_up_to_phase(x, u) for u in verts):
             verts.append(x)
     return verts
 
@@ -50,11 +63,14 @@ class Growth:
         The work budget (``max_lps`` counts membership tests).
     tol : float
         An image of norm ``<= 1 + tol`` counts as inside.
+    complex : bool
+        Complex vertices and coefficients (:class:`ComplexAbscoNorm`, SOCPs) instead of
+        real ones (:class:`AbscoNorm`, LPs).
 
     Attributes
     ----------
-    poly : AbscoNorm
-        The vertices (the columns of ``poly.V``) and the LP engine.
+    poly : AbscoNorm or ComplexAbscoNorm
+        The vertices (the columns of ``poly.V``) and the membership engine.
     reps : list of dict
         ``reps[s][j]``: the representation of ``B[s] v_j`` found when it was tested (a
         :class:`lmicons.solvers.polytope_lp.Membership`).
@@ -80,9 +96,11 @@ class Growth:
     """
 
     def __init__(self, B: Sequence[np.ndarray], *, max_vertices: int, max_generations: int,
-                 max_lps: int, tol: float) -> None:
+                 max_lps: int, tol: float, complex: bool = False) -> None:
         self.B = list(B)
-        self.poly = AbscoNorm(B[0].shape[0])
+        self.complex = complex
+        self.poly: AbscoNorm | ComplexAbscoNorm = (ComplexAbscoNorm if complex else
+                                                   AbscoNorm)(B[0].shape[0])
         self.reps: list[dict[int, Membership]] = [{} for _ in self.B]
         self.max_vertices, self.max_generations = max_vertices, max_generations
         self.max_lps, self.tol = max_lps, tol
@@ -179,6 +197,10 @@ def complement(V: np.ndarray, N: int) -> np.ndarray:
 
 def work_summary(counts: dict[str, int]) -> str:
     """The membership tests by how they were answered, in words."""
+    if "socp" in counts:
+        return (f"{counts['bound']} outside by a stored dual, {counts['inside']} inside by a "
+                f"representation, {counts['socp']} by active-set SOCPs ({counts['rounds']} "
+                f"restricted Clarabel solves in all), {counts['full']} by the whole SOCP")
     return (f"{counts['bound']} outside by a facet, {counts['inside']} inside by a "
             f"representation, {counts['facet']} optimal on a known facet, "
             f"{counts['dual'] + counts['primal']} by warm dual/primal simplex "
