@@ -54,7 +54,10 @@ def test_max_h_bracket_is_proved_at_both_ends(spec):
     c = r.certificate
     assert c.check().valid
     assert r.h_lo == float_below(c.h) and kind_of(c) == r.kind
-    assert getattr(c, "rho_c", 0) == 0 and getattr(c, "kappa", 1) == 1
+    if r.kind == "polytope":        # a polytope norm also proves the rates of its lambda
+        assert c.rho_c == (1 - c.lam) / c.h and c.kappa == c.lam ** 2
+    else:
+        assert getattr(c, "rho_c", 0) == 0 and getattr(c, "kappa", 1) == 1
     assert switching_products_spectral_radius(spec.laplacians(), float(c.h), 6) < 1
     nec = h_nec_oracle(spec.laplacians())
     assert float(c.h) < nec * (1 + 1e-12)

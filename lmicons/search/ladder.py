@@ -55,19 +55,27 @@ from .ladder_plan import (
     PC_MAX_UNKNOWNS,
     POLYTOPE_BUDGET,
     POLYTOPE_MAX_N,
+    REFINE_WORK,
     RUNG_SOLVES,
     Rung,
     certificate_rung,
     kind_of,
     plan_ladder,
+    predicted_work,
+    refine_allowance,
     rung_budget,
 )
 from .polynomial import Level, degree_plan, max_h_at_degree, search_at_degree
 
 __all__ = ["LADDER_TARGET", "MAX_LIFTED", "RUNG_SOLVES", "LADDER_SOLVES", "AUTO_MAX_DEGREE",
            "PC_MAX_ORDER", "PC_MAX_UNKNOWNS", "PC_MAX_EDGE_WORK", "POLYTOPE_MAX_N",
-           "POLYTOPE_BUDGET", "METHODS", "Rung", "plan_ladder", "rung_budget", "climb_max_h",
-           "climb_rates", "kind_of", "certificate_rung"]
+           "POLYTOPE_BUDGET", "METHODS", "REFINE_WORK", "Rung", "plan_ladder", "rung_budget",
+           "predicted_work", "refine_allowance", "climb_max_h", "climb_rates", "kind_of",
+           "certificate_rung"]
+
+# the polytope rung's second build is at half LADDER_TARGET below the crossing: useless once
+# the bracket is narrower than that
+_WIDE_BUILD = LADDER_TARGET / 2
 
 
 @dataclass
@@ -166,8 +174,10 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
     prev = best.h
     sdp_rungs = 0
     ran = 0                                 # rungs run (a method asked for runs at least one)
+    goal = r.rtol                           # the caller's target width of the bracket
+    allowance, spent = refine_allowance(gs), 0.0
     for rung in rungs:
-        if width(best.h) <= (target if auto else rtol) and (ran or method == "auto"):
+        if width(best.h) <= (goal if auto else rtol) and (ran or method == "auto"):
             break
         if (auto and rung.kind != "polytope" and sdp_rungs and r.h_fals is None
                 and best.h - prev <= target * best.h):
@@ -180,19 +190,30 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
             skip = "the time limit is spent"
         if skip is None and rung.kind == "polytope":
             skip = _polytope_skip(cex)
+        budget = (max_solves if not auto else
+                  min(rung_budget(rung, gs, max_solves), ladder_solves - solves))
+        if skip is None and auto and width(best.h) <= target:
+            # below the target: only while the rung's predicted work fits what is left of
+            # the refinement allowance (the stop rule, docs/DESIGN.md)
+            builds = 1 if width(best.h) <= _WIDE_BUILD else 2
+            work = predicted_work(rung, gs, budget, builds)
+            if spent + work > allowance:
+                skip = (f"the bracket is within the target {target:g}, and the rung's "
+                        f"predicted work {work:.3g} exceeds what is left of the refinement "
+                        f"allowance ({allowance - spent:.3g} of {allowance:.3g} units)")
+            else:
+                spent += work
         if skip is not None:
             ladder.append(LadderStep(rung.kind, rung.order, rung.size, None, None, None,
                                      width(best.h), 0, 0.0, f"skipped: {skip}"))
-            if rung.skip is None and rung.kind != "polytope":
+            if rung.skip is None and rung.kind != "polytope" and "allowance" not in skip:
                 break      # the work budget or the time limit is spent: nothing more runs
             continue       # a size gate or an unsuitable cycle: the next kind may still run
         ran += 1
-        budget = (max_solves if not auto else
-                  min(rung_budget(rung, gs, max_solves), ladder_solves - solves))
         if rung.kind == "polytope":
             t1 = time.perf_counter()
-            res = max_h_polytope(gs, cex.cycle, None, rtol=min(rtol, 1e-6),
-                                 **POLYTOPE_BUDGET)
+            res = max_h_polytope(gs, cex.cycle, None, rtol=min(max(goal, 1e-9), 1e-6),
+                                 above=best.h, **POLYTOPE_BUDGET)
             lps = sum(getattr(a, "lps", 0) for a in res.attempts)
             got = None if res.certificate is None else float_below(res.certificate.h)
             if res.counterexample is not None and res.counterexample.h < cex.h:

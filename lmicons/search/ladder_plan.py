@@ -22,12 +22,27 @@ from .polynomial import degree_plan
 
 __all__ = ["LADDER_TARGET", "MAX_LIFTED", "RUNG_SOLVES", "LADDER_SOLVES", "AUTO_MAX_DEGREE",
            "PC_MAX_ORDER", "PC_MAX_UNKNOWNS", "PC_MAX_EDGE_WORK", "POLYTOPE_MAX_N",
-           "POLYTOPE_BUDGET", "METHODS", "Rung", "plan_ladder", "rung_budget", "kind_of",
-           "certificate_rung"]
+           "POLYTOPE_BUDGET", "METHODS", "REFINE_WORK", "Rung", "plan_ladder", "rung_budget",
+           "predicted_work", "refine_allowance", "kind_of", "certificate_rung"]
 
 
-#: ``"auto"`` climbs while the bracket ``(h_fals - h_lo) / h_fals`` is wider than this
+#: ``"auto"`` climbs every rung that fits its gates and budgets while the bracket
+#: ``(h_fals - h_lo) / h_fals`` is wider than this; below it, down to the caller's ``rtol``,
+#: only the rungs whose :func:`predicted_work` fits :func:`refine_allowance` (the stop rule)
 LADDER_TARGET = 5e-3
+
+
+#: the refinement allowance per agent (reduced dimension + 1), in work units: below
+#: :data:`LADDER_TARGET` a rung runs while the predicted work of the rungs run there stays
+#: within ``REFINE_WORK (gs.dim + 1)`` (60 units at 10 agents)
+REFINE_WORK = 6.0
+
+# the work models of predicted_work (one unit is about a second of one core of the 2-core
+# reference machine, measured once: benchmarks/bench_exact_limit.py); formulas of the sizes
+# only, so the same input gives the same plan everywhere
+_POLY_UNIT, _POLY_BASE = 0.01, 2.2    # a polytope build: 0.01 2.2^N (vertices grow with N)
+_SOS_UNIT = 3e-6                      # an SOS solve: 3e-6 M^4 (M the lifted size)
+_PC_UNIT = 2e-5                       # a path-complete solve: 2e-5 m^(k+1) N^3
 
 
 #: SOS rungs only while the lifted size ``M = C(n - 2 + d, d)`` stays within this (M = 35:
@@ -192,6 +207,46 @@ def rung_budget(rung: Rung, gs: GraphSet, max_solves: int = RUNG_SOLVES) -> int:
         if unknowns > 1500:
             return max(3, min(max_solves, round(max_solves * 1500 / unknowns)))
     return max_solves
+
+
+def predicted_work(rung: Rung, gs: GraphSet, solves: int = RUNG_SOLVES, builds: int = 1
+                   ) -> float:
+    """The work a rung is predicted to cost, in work units (about a second of one core of
+    the reference machine), from the sizes alone: a polytope build ``0.01 * 2.2^N`` (the
+    vertices grow about geometrically with the dimension ``N = gs.dim``: 0.01-0.2 at 4-6
+    agents, 1-4 at 8, 20-50 at 10, measured), an SOS solve ``3e-6 M^4`` (0.03 at ``M = 10``,
+    0.5 at 20, 8-20 at 35), a path-complete solve ``2e-5 m^(k+1) N^3`` (4 at order 3 with 15
+    agents and ``m = 3``), times the rung's solves (or builds).
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> pair = GraphSet.example("directed-switching-pair")            # N = 4
+    >>> round(predicted_work(Rung("polytope", 0, 4), pair), 3)
+    0.234
+    >>> round(predicted_work(Rung("sos", 2, 10), pair), 2)              # 12 solves at M = 10
+    0.36
+    """
+    N = gs.dim
+    if rung.kind == "polytope":
+        return builds * _POLY_UNIT * _POLY_BASE ** N
+    if rung.kind == "sos":
+        return solves * _SOS_UNIT * float(rung.size) ** 4
+    if rung.kind == "path-complete":
+        return solves * _PC_UNIT * gs.m ** (rung.order + 1) * float(N) ** 3
+    return 0.0
+
+
+def refine_allowance(gs: GraphSet) -> float:
+    """The work the ladder may spend below :data:`LADDER_TARGET`: ``REFINE_WORK (N + 1)``.
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> refine_allowance(GraphSet.example("directed-switching-pair"))
+    30.0
+    """
+    return REFINE_WORK * (gs.dim + 1)
 
 
 def _pc_gate(gs: GraphSet, k: int, solver: str) -> str | None:

@@ -104,6 +104,7 @@ def max_h_polytope(
     rtol: float = 1e-6,
     max_attempts: int = 8,
     widen: float = 10.0,
+    above: float | None = None,
     **options: Any,
 ) -> PolytopeSearchResult:
     """The largest ``h`` below a cycle's crossing that an invariant polytope proves.
@@ -125,6 +126,8 @@ def max_h_polytope(
         The factor ``eps`` grows by after a failure (> 1). Further below the crossing the
         polytope needs fewer vertices (:func:`build_polytope`'s ``margin``), so a large
         factor trades bracket for success in one step.
+    above : float, optional
+        An ``h`` already certified (e.g. by another kind): no build is made at or below it.
     **options
         Passed to :func:`build_polytope` (the work budget of each build).
 
@@ -164,6 +167,8 @@ def max_h_polytope(
     eps = rtol / 2
     while len(attempts) < max_attempts:
         h = round_down(h_cross * (1 - eps), 12)
+        if above is not None and h <= above:
+            break        # nothing to gain: a certificate there exists already
         a = build_polytope(gs, h, steps, **options)
         attempts.append(a)
         if a.certificate is not None:
@@ -182,9 +187,11 @@ def max_h_polytope(
             eps = math.sqrt(eps_ok * eps_fail)
     secs = time.perf_counter() - t0
     if best is None:
+        why = (attempts[-1].reason if attempts else
+               f"every build would be at or below the h already certified ({above:.10g})")
         return PolytopeSearchResult(steps, h_cross, None, cex, tuple(attempts),
                                     f"no polytope certificate in {len(attempts)} attempt(s): "
-                                    f"{attempts[-1].reason}", secs)
+                                    f"{why}", secs)
     top = ("the cycle diverges exactly at h_fals = " + f"{float(cex.h):.12g}" if cex else
            "the cycle's divergence above the crossing was not proved exactly")
     return PolytopeSearchResult(steps, h_cross, best.certificate, cex, tuple(attempts),
