@@ -39,6 +39,7 @@ from fractions import Fraction
 from typing import Any
 
 from ..counterexamples.cycles import cycle_str
+from ..errors import ArgumentError
 from ..model.graphs import GraphSet
 from ..proofs.exact import decimal_str, float_above, float_below
 from ..proofs.lift import lifted_size
@@ -76,6 +77,11 @@ __all__ = ["LADDER_TARGET", "MAX_LIFTED", "RUNG_SOLVES", "LADDER_SOLVES", "AUTO_
 # the polytope rung's second build is at half LADDER_TARGET below the crossing: useless once
 # the bracket is narrower than that
 _WIDE_BUILD = LADDER_TARGET / 2
+
+#: the polytope rung's own candidate search: cycles of up to this many steps ...
+CANDIDATE_MAX_LENGTH = 32
+#: ... in at most this many searches (each of the counterexample search's product budget)
+CANDIDATE_SEARCHES = 4
 
 
 @dataclass
@@ -212,6 +218,7 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
         ran += 1
         if rung.kind == "polytope":
             t1 = time.perf_counter()
+            cex = _deeper_candidate(gs, cex, best.h, goal, r.certificate)
             res = max_h_polytope(gs, cex.cycle, None, rtol=min(max(goal, 1e-9), 1e-6),
                                  above=best.h, **POLYTOPE_BUDGET)
             lps = sum(getattr(a, "lps", 0) for a in res.attempts)
@@ -279,6 +286,29 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
                    degree=_degree(best), kind=best.kind, h_hi=hi, h_hi_basis=basis,
                    h_hi_proved=nec_up, h_hi_proved_basis="h_nec", no_cqlf_check=None,
                    reason=_reason(r, best, cex, width(best.h)), **common)
+
+
+def _deeper_candidate(gs: GraphSet, cex: Any, lo: float, rtol: float, cert: Any) -> Any:
+    """The polytope rung's candidate: the counterexample search's cycle, or a better one that
+    a deeper search (cycles of up to :data:`CANDIDATE_MAX_LENGTH` steps, at most
+    :data:`CANDIDATE_SEARCHES` searches of the usual product budget) finds diverging below
+    it - checked exactly, so it also lowers ``h_fals``. A polytope grown from a cycle that is
+    not the spectrum-maximizing one cannot close; on rings the fastest cycles are often longer
+    than the first search's 16 steps (a 5-agent weighted ring with one digraph: 20 steps,
+    0.5% below the 14-step cycle's crossing)."""
+    from ..counterexamples.hfals import smallest_falsified_h  # noqa: PLC0415
+
+    norm = cert.P_orthonormal() if hasattr(cert, "P_orthonormal") else "auto"
+    lo_q = min(Fraction(lo), Fraction(cex.h) * (1 - Fraction(1, 10**9))) if lo > 0 else \
+        Fraction(cex.h) / 2
+    try:
+        res = smallest_falsified_h(gs, lo_q, cex.h, rtol=max(rtol, 1e-12),
+                                   max_searches=CANDIDATE_SEARCHES,
+                                   max_length=CANDIDATE_MAX_LENGTH, norm=norm)
+    except ArgumentError:
+        return cex
+    better = res.counterexample
+    return better if better is not None and better.h < cex.h else cex
 
 
 def _polytope_skip(cex: Any) -> str | None:
