@@ -90,7 +90,7 @@ from .results import (
 from .search.certify import certify
 from .search.dwelldecide import dwell_table, min_dwell
 from .search.invariant_polytope import polytope_certificate
-from .search.maxh import max_certified_h, max_decay_rate
+from .search.maxh import max_certified_h
 from .search.pathcomplete import (
     PathCompleteResult,
     certify_path_complete,
@@ -98,6 +98,7 @@ from .search.pathcomplete import (
     min_kappa_path_complete,
 )
 from .search.polytope import PolytopeSearchResult, max_h_polytope
+from .search.rates import max_decay_rate
 from .simulation.dwellplot import plot_dwell
 from .simulation.plot import plot_simulation
 from .simulation.simulate import Schedule, Segment, SimulationResult, simulate

@@ -63,6 +63,9 @@ class DwellMaxHResult:
         about other ``h``: the property need not be monotone in ``h``).
     h_nec : float
     certificate : DwellCertificate or None
+        Or a certificate of arbitrary switching of any kind (``max_certified_h(gs)``'s: a
+        polytope, SOS, path-complete, ...) when none of the model's own does better: it proves
+        every dwell at every ``h' <= h`` (:func:`lmicons.proofs.dwell.proves_dwell`).
     counterexample : DwellCounterexample or None
     arbitrary : DwellCertificate or None
         The ``K = 1`` certificate (arbitrary switching, every ``h' <= its h``).
@@ -115,13 +118,23 @@ class DwellMaxHResult:
         return self.h_hi_basis
 
     @property
-    def degree(self) -> int:
-        """Quadratic pieces: 2."""
-        return 2
+    def degree(self) -> int | None:
+        """Quadratic pieces: 2; a certificate of another kind: its degree (None for a
+        polytope or stochastic one, 2d for SOS)."""
+        kind = self.kind
+        if kind == "sos":
+            return 2 * self.certificate.d
+        return None if kind in ("polytope", "stochastic") else 2
 
     @property
     def kind(self) -> str:
-        return "dwell"
+        """``"dwell"`` (pieces on a switch graph, ``K = 1`` included), or the kind of the
+        arbitrary-switching certificate that proves the model (``"polytope"``, ``"sos"``,
+        ``"path-complete"``, ``"cqlf"``, ``"stochastic"``)."""
+        name = type(self.certificate).__name__
+        return {"PolytopeCertificate": "polytope", "ComplexPolytopeCertificate": "polytope",
+                "PolynomialCertificate": "sos", "PathCompleteCertificate": "path-complete",
+                "Certificate": "cqlf", "StochasticCertificate": "stochastic"}.get(name, "dwell")
 
     @property
     def gap(self) -> float:
@@ -176,7 +189,8 @@ class DwellCertifyResult:
     Attributes
     ----------
     verdict : Verdict
-        CERTIFIED (a checked :class:`~lmicons.proofs.dwell.DwellCertificate`), DISPROVED (a checked
+        CERTIFIED (a checked :class:`~lmicons.proofs.dwell.DwellCertificate`, or a certificate
+        of arbitrary switching of any kind: it proves every dwell), DISPROVED (a checked
         dwell-respecting counterexample) or INCONCLUSIVE.
     dwell : Dwell
     h : float

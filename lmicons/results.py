@@ -48,8 +48,11 @@ class CertifyResult:
         The claim that was tested (exact values in ``h_exact`` etc. and in the certificate).
     h_exact, rho_c_exact, kappa_exact : Fraction
     margins : dict
-        Smallest eigenvalue of each LMI block for the candidate ``P`` (orthonormal basis,
-        ``trace P = n - 1``); empty when no candidate was tried.
+        The evidence, as named margins (positive: room left). CERTIFIED: those of the kind that
+        certified (:func:`lmicons.search.evidence.evidence`; for a quadratic certificate the
+        smallest eigenvalue of each LMI block of its ``P``, orthonormal basis, ``trace P = n -
+        1``); otherwise those of the best quadratic candidate tried (negative: how far it
+        failed); empty when none was tried.
     certificate : Certificate or None
         Present iff CERTIFIED.
     disproof : Disproof or None
@@ -123,12 +126,18 @@ class CertifyResult:
                     f"kappa = {fraction_str(self.kappa_exact)}")
                  + _sector_text(self.sector),
                  f"  {self.reason}"]
+        quadratic = self.certificate is None or type(self.certificate).__name__ in (
+            "Certificate", "SectorCertificate")
         if self.margins:
             worst = min(self.margins.items(), key=lambda kv: kv[1])
-            lines.append(f"  candidate P: {self.method}; smallest LMI eigenvalue "
-                         f"{worst[1]:.3e} ({worst[0]})")
+            if quadratic:
+                lines.append(f"  candidate P: {self.method}; smallest LMI eigenvalue "
+                             f"{worst[1]:.3e} ({worst[0]})")
+            else:
+                lines.append(f"  evidence: smallest margin {worst[1]:.3e} ({worst[0]})")
         if self.check is not None and self.verdict is Verdict.CERTIFIED:
-            lines.append(f"  exact check: {len(self.check.checks)} LMIs proved over the "
+            what = "LMIs" if quadratic else "conditions"
+            lines.append(f"  exact check: {len(self.check.checks)} {what} proved over the "
                          f"rationals in {self.check.seconds:.3f}s")
         if self.sdp_solves:
             lines.append(f"  SDP solves: {self.sdp_solves}")

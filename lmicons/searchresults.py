@@ -340,7 +340,10 @@ class DecayRateResult:
     Attributes
     ----------
     verdict : Verdict
-        CERTIFIED when at least the combined rate carries a certificate.
+        CERTIFIED when a certificate of any kind proves consensus at ``h`` (the one
+        ``certify`` would give, or a better one); the rates are what the certificates prove,
+        0 (``kappa`` 1) for a kind that claims none. DISPROVED when a mode or a switching
+        cycle breaks consensus at ``h``.
     h : float
     rho_c : float
         Best certified CT rate (with consensus at ``h``); 0.0 if none.
@@ -351,15 +354,19 @@ class DecayRateResult:
     rho_c_limit, kappa_limit, alpha_limit : float
         Mode-wise limits (no CQLF does better; the best values for undirected sets and for
         one digraph).
-    certificate : Certificate or None
-        Certifies ``alpha`` (its ``rho_c`` and ``kappa`` jointly).
-    rho_c_certificate, kappa_certificate : Certificate or None
+    certificate : Certificate, PolytopeCertificate, ... or None
+        Certifies ``alpha`` (its ``rho_c`` and ``kappa`` jointly): quadratic, polynomial, a
+        polytope norm (``rho_c = (1 - lambda)/h``, ``kappa = lambda^2``), or a kind that
+        certifies consensus with no CT rate (path-complete, stochastic: ``alpha = 0``).
+    rho_c_certificate, kappa_certificate : certificate or None
     sdp_solves : int
     trace : tuple of SearchStep
     reason : str
     seconds : float
     sector : Sector or None
         For ``max_decay_rate(..., sector=)``: the rates hold for every coupling in the sector.
+    counterexample : Counterexample or None
+        DISPROVED by switching: the cycle that does not converge at ``h`` (as ``certify``).
 
     Examples
     --------
@@ -391,6 +398,7 @@ class DecayRateResult:
     disproof: Disproof | None = None
     sector: Any = None
     time_limited: bool = False
+    counterexample: Counterexample | None = None
 
     def to_dict(self) -> dict[str, Any]:
         def c(x: Certificate | None) -> Any:
@@ -409,6 +417,7 @@ class DecayRateResult:
             "paper_rates": None if self.paper_rates is None else self.paper_rates.to_dict(),
             "sdp_solves": self.sdp_solves, "seconds": self.seconds, "reason": self.reason,
             "disproof": None if self.disproof is None else self.disproof.to_dict(),
+            "counterexample": c(self.counterexample),
             "trace": [s.to_dict() for s in self.trace],
             "certificate": c(self.certificate), "rho_c_certificate": c(self.rho_c_certificate),
             "kappa_certificate": c(self.kappa_certificate),

@@ -317,14 +317,35 @@ def searched(pair):
     return out
 
 
+@pytest.fixture(scope="module")
+def own(pair):
+    """The dwell searches alone (max_h_dwell with no certificate of another kind passed in):
+    their certificates are dwell certificates even where the default max-h answer (a polytope
+    on this set) proves more, which the public answers then hold."""
+    from lmicons.search.dwell import max_h_dwell
+
+    return {key: max_h_dwell(pair, d) for key, d in
+            {"k2dt": Dwell(2, ct=False), "k2mix": Dwell(2), "k2tau": Dwell(2, "1/10"),
+             "k2tau1": Dwell(2, 1)}.items()}
+
+
 def test_k1_gives_at_least_arbitrary_switching(pair, searched):
+    """One answer per question: K = 1 is arbitrary switching, so its answer is the default
+    max-h answer (of any kind: here the polytope), at least the CQLF and path-complete ones;
+    every longer dwell's answer is at least that."""
+    from lmicons.proofs.dwell import proves_dwell
+
     cq = lmicons.max_certified_h(pair, degree=2, falsify=False)
     h_nec = lmicons.analytic_bounds(pair).h_nec
     pc = lmicons.max_h_path_complete(pair, 1, cq.h_lo, h_nec, start=cq.certificate)
+    default = lmicons.max_certified_h(pair)
     r1 = searched["k1"]
     assert r1.verdict is lmicons.Verdict.CERTIFIED and r1.certificate.check().valid
-    assert r1.h_lo >= cq.h_lo and r1.h_lo >= pc.h_lo
-    assert r1.certificate.arbitrary and r1.h_cover == r1.h_lo
+    assert r1.h_lo >= cq.h_lo and r1.h_lo >= pc.h_lo and r1.h_lo >= default.h_lo
+    assert r1.kind == default.kind == "polytope"
+    assert all(proves_dwell(r1.certificate, d) for d in (Dwell(1), Dwell(3, ct=False),
+                                                          Dwell(2, "1/10")))
+    assert r1.h_cover == r1.h_lo
     # every longer dwell certifies at least as much (a K = 1 proof covers every model)
     for key in ("k2dt", "k3dt", "k2mix", "k2tau", "k2tau1"):
         assert searched[key].h_lo >= r1.h_lo, key
@@ -384,9 +405,13 @@ def test_certified_h_beats_arbitrary_switching_and_cycles_converge(pair, searche
     assert lmicons.check_cycle(pair, r.certificate.h, cyc).valid
 
 
-def test_the_interval_below_h_holds(pair, searched):
+def test_the_interval_below_h_holds(pair, searched, own):
     for key in ("k2dt", "k2tau"):
-        cert = searched[key].certificate
+        # the public answer is the polytope of arbitrary switching (it proves every h' <= its
+        # h itself); the dwell search's own certificate holds on an interval below its h
+        assert not isinstance(searched[key].certificate, lmicons.DwellCertificate)
+        assert searched[key].h_cover == searched[key].h_lo >= own[key].h_lo
+        cert = own[key].certificate
         assert cert.breakpoints and cert.h_from < cert.h
         d = cert.to_dict()
         for t in np.linspace(float(cert.h_from), float(cert.h), 25):
@@ -422,8 +447,8 @@ def _node_values(cert, steps, y0):
 
 
 @pytest.mark.parametrize("key", ["k2dt", "k2mix", "k2tau"])
-def test_piece_values_decrease_along_dwell_signals(pair, searched, key):
-    cert = searched[key].certificate
+def test_piece_values_decrease_along_dwell_signals(pair, own, key):
+    cert = own[key].certificate
     d = cert.dwell
     rng = np.random.default_rng(7)
     for trial in range(20):
@@ -445,12 +470,12 @@ def test_piece_values_decrease_along_dwell_signals(pair, searched, key):
         assert all(b < a * (1 + 1e-9) for a, b in zip(vals, vals[1:], strict=False)), trial
 
 
-def test_tampering_with_the_model_of_a_tight_certificate_fails(searched):
+def test_tampering_with_the_model_of_a_tight_certificate_fails(searched, own):
     k3 = searched["k3dt"].certificate.to_dict()
     assert _valid(k3)
     assert not _valid(_tamper(k3, ("dwell", "K"), 2))
-    t1 = searched["k2tau1"].certificate
-    assert t1.variant == "runs" and t1.h > searched["k2tau"].certificate.h
+    t1 = own["k2tau1"].certificate
+    assert t1.variant == "runs" and t1.h > own["k2tau"].certificate.h
     d = t1.to_dict()
     assert _valid(d)
     bad = _tamper(d, ("dwell", "tau"), "1/10")
@@ -466,7 +491,13 @@ def test_certify_and_min_dwell(pair):
     assert r.verdict is lmicons.Verdict.CERTIFIED and r.certificate.check().valid
     r = lmicons.certify(pair, "0.85", dwell=7)                  # above h_nec: one mode
     assert r.verdict is lmicons.Verdict.DISPROVED and len(r.counterexample.cycle) == 1
+    # at 0.805 arbitrary switching is certified (the polytope up to 0.805859): K = 1; just
+    # above that limit (0.8062, below K = 3's 0.8068) a dwell of 3 is the smallest
+    from lmicons.proofs.dwell import proves_dwell
+
     m = lmicons.min_dwell(pair, "0.805", ct=False, falsify=False)
+    assert m.K_certified == 1 and proves_dwell(m.certificate, Dwell(1))
+    m = lmicons.min_dwell(pair, "0.8062", ct=False, falsify=False)
     assert m.K_certified == 3 and m.certificate.proves(Dwell(3, ct=False))
 
 
@@ -489,7 +520,12 @@ def test_a_study_passes_dwell_through(tmp_path):
     f = out["fields"]
     assert f["status"] == "ok" and f["verdict"] == "CERTIFIED"
     assert f["h_lo"] <= (f["h_fals"] or f["h_nec"])
-    assert out["files"]["certificate"]["format"] == DWELL_FORMAT
+    # a dwell certificate, or the arbitrary-switching answer of any kind where it is better
+    # (it proves every dwell); either re-checks from its file
+    fmt = out["files"]["certificate"]["format"]
+    assert fmt == DWELL_FORMAT or fmt in lmicons.proofs.registry.KINDS
+    assert lmicons.proofs.registry.KINDS[fmt].from_dict(
+        out["files"]["certificate"]).check().valid
 
 
 # ---------------------------------------------------------------------------- counterexamples
@@ -565,7 +601,8 @@ def test_cli_dwell(tmp_path):
     out = io.StringIO()
     assert main(["dwell", PAIR, "--h", "0.79", "--dt-only", "--no-falsify", "--json"],
                 stdout=out, stderr=io.StringIO()) == 0
-    assert json.loads(out.getvalue())["K_certified"] == 2
+    # arbitrary switching is certified at 0.79 (the polytope): K = 1, so every dwell
+    assert json.loads(out.getvalue())["K_certified"] == 1
     assert main(["max-h", PAIR, "--dwell", "0"], stdout=io.StringIO(),
                 stderr=io.StringIO()) == 2
     assert main(["dwell", PAIR, "--K", "0,2"], stdout=io.StringIO(),
@@ -627,7 +664,7 @@ def test_random_directed_sets(spec):
         assert cycle_dwell_violation(r.counterexample.cycle, Dwell(2)) is None
 
 
-@pytest.mark.parametrize("seed", [0, 2, 3])
+@pytest.mark.parametrize("seed", [0, 2, 7])
 def test_relabelled_copies_where_the_dwell_matters(seed):
     gs = lmicons.random_graph_set("relabelled-copies", n=5, m=2, p="0.4", seed=seed)
     r = lmicons.max_certified_h(gs, dwell=Dwell(2, ct=False), max_solves=12,

@@ -25,7 +25,8 @@ from ..proofs.sector import SectorCertificate, SectorCounterexample
 from ..proofs.verify import CheckResult
 from ..search.certify import certify
 from ..search.ladder import METHODS
-from ..search.maxh import max_certified_h, max_decay_rate
+from ..search.maxh import max_certified_h
+from ..search.rates import max_decay_rate
 from ..studies.sweep import cli_sweep
 from .common import (
     EXIT,

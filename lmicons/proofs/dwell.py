@@ -34,14 +34,19 @@ from ..errors import ArgumentError, CertificateError, GraphSetError
 from ..model.dwell import Dwell, DwellGraph, as_dwell, dwell_graph, variants_for
 from ..model.graphs import GraphSet
 from ..model.subspace import rational_to_orth
+from .complex_polytope import ComplexPolytopeCertificate
 from .dwellcheck import maps_summary, verify_dwell
 from .exact import fraction_str
 from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings, now, rational_matrix
 from .pathcomplete import PathCompleteCertificate
+from .polynomial import PolynomialCertificate
+from .polytope import PolytopeCertificate
 from .quadratic import Certificate
+from .stochastic import StochasticCertificate
 from .verify import CheckResult
 
-__all__ = ["DWELL_FORMAT", "DwellCertificate", "from_cqlf", "from_path_complete"]
+__all__ = ["ARBITRARY_KINDS", "DWELL_FORMAT", "DwellCertificate", "from_cqlf",
+           "from_path_complete", "proves_dwell"]
 
 DWELL_FORMAT = "lmicons-dwell-certificate/1"
 
@@ -252,6 +257,31 @@ class DwellCertificate(JSONFile):
 
 
 # ---------------------------------------------------------------------------- conversions
+#: The kinds whose valid check proves consensus under arbitrary CT/DT switching at every
+#: ``h' <= h`` (proofs/README.md), hence under every dwell-time model
+ARBITRARY_KINDS: tuple[type, ...] = (Certificate, PolynomialCertificate, PathCompleteCertificate,
+                                     PolytopeCertificate, ComplexPolytopeCertificate,
+                                     StochasticCertificate)
+
+
+def proves_dwell(cert: Any, dwell: Any) -> bool:
+    """Whether a certificate's claim covers the dwell model ``dwell`` (a valid check is still
+    needed): a dwell certificate by its model (:meth:`DwellCertificate.proves`); a
+    certificate of arbitrary switching of any kind (:data:`ARBITRARY_KINDS`: it proves every
+    signal at every ``h' <= h``) always.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> pair = GraphSet.example("directed-switching-pair")
+    >>> proves_dwell(lmicons.certify(pair, "0.79").certificate, Dwell(3, ct=False))
+    True
+    """
+    if isinstance(cert, DwellCertificate):
+        return cert.proves(dwell)
+    return isinstance(cert, ARBITRARY_KINDS)
+
+
 def from_path_complete(cert: PathCompleteCertificate) -> DwellCertificate:
     """An order-1 path-complete certificate as a ``K = 1`` dwell certificate (the same
     pieces: the ``"dt"`` switch graph at ``K = 1`` is the De Bruijn graph of order 1).

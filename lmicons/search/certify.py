@@ -37,8 +37,9 @@ from ..proofs.stochastic import stochastic_certificate
 from ..proofs.verify import CheckResult
 from ..results import CertifyResult, Verdict
 from ..solvers.work import Deadline, pinned
+from .evidence import evidence
 from .invariant_polytope import polytope_certificate
-from .ladder import LADDER_SOLVES, POLYTOPE_BUDGET, RUNG_SOLVES, plan_ladder
+from .ladder import LADDER_SOLVES, POLYTOPE_BUDGET, RUNG_SOLVES, kind_of, plan_ladder
 from .pathcomplete import certify_path_complete
 from .polynomial import certify_at_degree, degree_plan, sector_degree
 from .protocol import at_gain_certify
@@ -158,9 +159,22 @@ def certify(
     4
     """
     if dwell is not None:
+        from ..dwellresults import DwellCertifyResult  # noqa: PLC0415
+        from ..model.dwell import as_dwell  # noqa: PLC0415
         from .dwelldecide import certify_dwell  # noqa: PLC0415 - no cycle
 
-        return certify_dwell(gs, h, dwell, falsify=falsify, max_solves=16 if use_sdp else 0)
+        d = as_dwell(dwell)
+        # one answer per question: a certificate of arbitrary switching proves every dwell
+        # (a cycle that breaks arbitrary switching ends that attempt early; it need not
+        # respect the dwell, so the dwell's own search decides then)
+        arb = certify(gs, h, use_sdp=use_sdp, falsify=True, time_limit=time_limit)
+        if arb.verdict is Verdict.CERTIFIED:
+            return DwellCertifyResult(Verdict.CERTIFIED, d, arb.h, arb.h_exact,
+                                      arb.certificate, None, arb.check, kind_of(
+                                          arb.certificate), arb.sdp_solves,
+                                      f"arbitrary switching certified at h, so every dwell: "
+                                      f"{arb.reason}", arb.seconds, gs.name)
+        return certify_dwell(gs, h, d, falsify=falsify, max_solves=16 if use_sdp else 0)
     t0 = time.perf_counter()
     deadline = Deadline(time_limit)
     hq = to_level(h, "h")
@@ -212,7 +226,7 @@ def certify(
         pc, why, calls, _ = certify_at_degree(gs, dmax, hq, rq, kq)
         solves += calls
         if pc is not None:
-            return result(Verdict.CERTIFIED, why, margins=margins, certificate=pc,
+            return result(Verdict.CERTIFIED, why, margins=evidence(pc), certificate=pc,
                           check=pc.check(), method=pc.method, sdp_solves=solves)
         head = [why + f"; falling back to the rungs below degree {2 * dmax} that fit"]
         notes += head
@@ -226,7 +240,8 @@ def certify(
     notes.append(why)
 
     def certified(c: Any, why: str, res: CheckResult, calls: int = 0) -> CertifyResult:
-        return result(Verdict.CERTIFIED, "; ".join(head + [why]), margins=margins,
+        # the evidence of the kind that certified, not the failed quadratic candidate's
+        return result(Verdict.CERTIFIED, "; ".join(head + [why]), margins=evidence(c),
                       certificate=c, check=res, method=c.method, sdp_solves=solves + calls)
 
     consensus = rq == 0 and kq == 1

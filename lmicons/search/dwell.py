@@ -41,7 +41,7 @@ from ..model.bounds import analytic_bounds
 from ..model.dwell import Dwell, as_dwell, dwell_graph, variants_for
 from ..model.graphs import GraphSet
 from ..model.subspace import orth_to_rational, orthonormal_reduced
-from ..proofs.dwell import DwellCertificate, from_cqlf, from_path_complete
+from ..proofs.dwell import DwellCertificate, from_cqlf, from_path_complete, proves_dwell
 from ..proofs.exact import (
     dyadic_symmetric_matrix,
     float_below,
@@ -192,8 +192,8 @@ def _seeds(gs: GraphSet, d: Dwell, var: str, *, arbitrary: DwellCertificate | No
            cqlf: Certificate | None, start: DwellCertificate | None) -> list[Candidate]:
     out = []
     nodes = len(dwell_graph(gs.graph_names, d, var).nodes)
-    if start is not None and start.variant == var and len(start.pieces) == nodes \
-            and not start.arbitrary:
+    if isinstance(start, DwellCertificate) and start.variant == var \
+            and len(start.pieces) == nodes and not start.arbitrary:
         out.append(_candidate(replace(start, dwell=d, breakpoints=(), graph=None),
                               f"the certificate for {start.dwell} (start)"))
     if var == "dt" and arbitrary is not None:
@@ -213,6 +213,7 @@ def max_h_dwell(gs: GraphSet, dwell: Any, *, rtol: float = 1e-6, max_solves: int
                 max_cover: int = MAX_COVER, start: DwellCertificate | None = None,
                 arbitrary: DwellCertificate | None = None, cqlf: Certificate | None = None,
                 falsify_start: DwellCounterexample | None = None,
+                best_arbitrary: Any = None,
                 progress: Progress | None = None) -> DwellMaxHResult:
     """The largest ``h`` with a dwell certificate, bracketed by a dwell-respecting cycle.
 
@@ -239,6 +240,11 @@ def max_h_dwell(gs: GraphSet, dwell: Any, *, rtol: float = 1e-6, max_solves: int
         start the search and are not recomputed (:func:`dwell_table` passes them along).
     falsify_start : DwellCounterexample, optional
         A counterexample already known (a longer dwell's): the cycle search starts from it.
+    best_arbitrary : certificate, optional
+        A certificate of arbitrary switching of any kind (:data:`lmicons.proofs.dwell.
+        ARBITRARY_KINDS`; ``max_certified_h(gs)``'s, which ``max_certified_h(gs, dwell=)``
+        and :func:`lmicons.dwell_table` pass): it proves every dwell at every ``h' <= its h``,
+        so the answer is never below it.
     progress : callable, optional
 
     Returns
@@ -290,7 +296,10 @@ def max_h_dwell(gs: GraphSet, dwell: Any, *, rtol: float = 1e-6, max_solves: int
         if arbitrary is None:
             notes.append(f"no arbitrary-switching certificate: {why}")
     certs = [c for c in (arbitrary,) if c is not None]
-    if start is not None and start.proves(d) and start.check().valid:
+    if best_arbitrary is not None and proves_dwell(best_arbitrary, d) and (
+            arbitrary is None or best_arbitrary.h > arbitrary.h):
+        certs.append(best_arbitrary)
+    if start is not None and proves_dwell(start, d) and start.check().valid:
         certs.append(start)
     lbars = list(orthonormal_reduced(gs))
     h_solver = None
@@ -306,10 +315,10 @@ def max_h_dwell(gs: GraphSet, dwell: Any, *, rtol: float = 1e-6, max_solves: int
                 h_solver = eng.hi if h_solver is None else max(h_solver, eng.hi)
             if cert is not None:
                 certs.append(cert)
-    best = max(certs, key=lambda c: (c.h, not c.arbitrary), default=None)
+    best = max(certs, key=lambda c: (c.h, not _arbitrary(c)), default=None)
     cover: list[DwellCertificate] = []
-    h_arb = arbitrary.h if arbitrary is not None else Fraction(0)
-    if best is not None and not best.arbitrary and interval:
+    h_arb = max((c.h for c in certs if _arbitrary(c)), default=Fraction(0))
+    if best is not None and not _arbitrary(best) and interval:
         best = extend_interval(best, h_arb)
         if best.h_from > h_arb and max_cover > 0:
             more, s = cover_below(gs, best, h_arb, lbars, max_cover)
@@ -323,14 +332,16 @@ def max_h_dwell(gs: GraphSet, dwell: Any, *, rtol: float = 1e-6, max_solves: int
         verdict, h_lo = Verdict.CERTIFIED, float_below(best.h)
         head = (f"h_lo = {h_lo:.10g} proved at h_lo ({best.method}); every h in "
                 f"(0, {float_below(h_cover):.10g}] proved")
-        if best.arbitrary:
+        if _arbitrary(best):
             head += " (an arbitrary-switching certificate: no dwell certificate did better)"
     if h_solver is not None:
         notes.append(f"the solver finds no certificate of these switch graphs at "
                      f"{h_solver:.10g} (a claim about the method)")
     reason = head + f"; h_nec: h_hi = {nec_up:.10g}" + ("; " + "; ".join(notes) if notes
                                                          else "")
-    r = DwellMaxHResult(verdict, d, h_lo, float_below(best.h_from) if best is not None else 0.0,
+    h_from = getattr(best, "h_from", None) if best is not None else None
+    h_from = best.h if best is not None and h_from is None else h_from
+    r = DwellMaxHResult(verdict, d, h_lo, float_below(h_from) if best is not None else 0.0,
                         float_below(h_cover) if h_cover > 0 else 0.0, nec_up, "h_nec", None,
                         b.h_nec, best, None, arbitrary, tuple(cover), h_solver, solves, 0, 0,
                         tuple(steps), reason, rtol, time.perf_counter() - t0, gs.name)
@@ -364,13 +375,18 @@ def with_falsification(gs: GraphSet, r: DwellMaxHResult, options: Mapping[str, A
                    reason=reason + f"; {fr.reason}")
 
 
+def _arbitrary(cert: Any) -> bool:
+    """A certificate of arbitrary switching: ``K = 1``, or another kind altogether."""
+    return not isinstance(cert, DwellCertificate) or cert.arbitrary
+
+
 def _h_cover(best: DwellCertificate | None, cover: Sequence[DwellCertificate],
              h_arb: Fraction) -> Fraction:
     """The largest ``h`` with ``(0, h]`` inside the union of ``(0, h_arb]`` and the
     certificates' intervals."""
     if best is None:
         return Fraction(0)
-    if best.arbitrary:
+    if _arbitrary(best):
         return best.h
     top = h_arb
     pieces = sorted([(c.h_from, c.h) for c in [*cover, best]])

@@ -40,6 +40,7 @@ from .dwell import (
     with_falsification,
 )
 from .engine import Engine, check_budget
+from .maxh import max_certified_h
 from .quadratic import quadratic_claim
 
 __all__ = ["certify_dwell", "dwell_table", "min_dwell"]
@@ -183,11 +184,13 @@ def dwell_table(gs: GraphSet, K: Sequence[int] = (1, 2, 3, 5), *, tau: object = 
                 interval: bool = True, progress: Progress | None = None) -> DwellTable:
     """The largest certified ``h`` for each DT dwell ``K`` in a list (same ``tau``, ``ct``).
 
-    The ``K = 1`` certificate is computed once; each row starts from the previous row's
-    certificate (a certificate for ``K`` proves every ``K' >= K``), so ``h_lo`` never
-    decreases down the table; and a counterexample of a longer dwell is one of every shorter
-    dwell (its runs are long enough for both), so the cycle searches run from the longest
-    dwell down, each started from the counterexample below it in the table
+    The ``K = 1`` certificate is computed once, and so is the arbitrary-switching answer of any
+    kind (:func:`lmicons.max_certified_h`: a polytope, SOS, ... certificate proves every
+    dwell); each row starts from the previous row's certificate (a certificate for ``K``
+    proves every ``K' >= K``), so ``h_lo`` never decreases down the table and never falls
+    below the arbitrary-switching ``h_lo``; and a counterexample of a longer dwell is one of
+    every shorter dwell (its runs are long enough for both), so the cycle searches run from the
+    longest dwell down, each started from the counterexample below it in the table
     (``falsify_options``: see :func:`lmicons.counterexamples.dwell.smallest_falsified_h_dwell`).
 
     Returns
@@ -207,6 +210,8 @@ def dwell_table(gs: GraphSet, K: Sequence[int] = (1, 2, 3, 5), *, tau: object = 
     if not Ks or Ks[0] < 1:
         raise ArgumentError(f"K must be a non-empty list of integers >= 1, got {K!r}")
     arb, cq, s0, _ = arbitrary_certificate(gs, rtol=rtol, max_solves=max_solves)
+    # the arbitrary-switching answer of any kind (max_certified_h's): every row is >= it
+    best_any = max_certified_h(gs, rtol=rtol, max_solves=max_solves).certificate
     results: list[Any] = []
     prev: DwellCertificate | None = None
     b = analytic_bounds(gs)
@@ -214,7 +219,7 @@ def dwell_table(gs: GraphSet, K: Sequence[int] = (1, 2, 3, 5), *, tau: object = 
         d = Dwell(k, tau, ct)
         r = max_h_dwell(gs, d, rtol=rtol, max_solves=max_solves, falsify=False,
                         interval=interval, start=prev, arbitrary=arb, cqlf=cq,
-                        progress=progress)
+                        best_arbitrary=best_any, progress=progress)
         if k == Ks[0]:
             r = replace(r, sdp_solves=r.sdp_solves + s0)
         if r.certificate is not None:
@@ -271,6 +276,14 @@ def min_dwell(gs: GraphSet, h: object, *, tau: object = 0, ct: bool = True,
         cex = r.counterexample
         return r.verdict is Verdict.DISPROVED and (cex is None or len(cex.cycle) == 1)
 
+    arb = max_certified_h(gs, max_solves=max_solves)
+    if arb.certificate is not None and arb.certificate.h >= hq:
+        # arbitrary switching is certified at h (by the max-h answer's certificate, of any
+        # kind, which proves every h' <= its h): K = 1, every dwell
+        return MinDwellResult(hq, 1, None, arb.certificate, None, Fraction(tau), ct,
+                              ((1, "CERTIFIED"),), "K = 1 certified: arbitrary switching "
+                              f"({arb.kind} certificate up to h = {arb.h_lo:.10g})",
+                              time.perf_counter() - t0, gs.name)
     good = bad = None
     last_bad, k, stop = 0, 1, False
     while not stop:                     # K = 1, 2, 4, ... (and K_max), until one certifies

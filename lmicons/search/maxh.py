@@ -1,4 +1,5 @@
-"""Searches: the largest certified ``h`` and the best certified decay rates at ``h``.
+"""The largest certified ``h``: :func:`max_certified_h` (the rates at one ``h`` are
+:func:`lmicons.search.rates.max_decay_rate`).
 
 All searches share one engine over a *level* ``theta`` (``h``, ``rho_c``, ``-kappa`` or
 ``alpha``), following docs/DESIGN.md section 4:
@@ -34,35 +35,29 @@ from fractions import Fraction
 from typing import Any
 
 from ..counterexamples.cycles import check_cycle, cycle_str
-from ..counterexamples.disproof import ct_mode_disproof, dt_mode_disproof
+from ..counterexamples.disproof import ct_mode_disproof
 from ..counterexamples.falsify import smallest_falsified_h
 from ..errors import ArgumentError
 from ..model.bounds import analytic_bounds
 from ..model.graphs import GraphSet
 from ..model.sector import Sector, as_sector, linear_text
-from ..model.subspace import orthonormal_reduced
 from ..proofs.counterexample import Counterexample
-from ..proofs.exact import decimal_str, float_above, float_below, to_level
-from ..proofs.quadratic import Certificate
+from ..proofs.exact import decimal_str, float_above
 from ..proofs.stochastic import stochastic_certificate
-from ..results import DecayRateResult, MaxHResult, SearchStep, Verdict
-from ..solvers.firstorder import make_cqlf_problem
-from ..solvers.lmi import CQLFProblem
+from ..results import MaxHResult, SearchStep, Verdict
 from ..solvers.polylmi import FORMS
 from ..solvers.work import Deadline, pinned
 from .candidates import Candidate, cheap_candidates, own_h, own_rates
-from .cqlf import AlphaFamily, KappaFamily, RhoFamily
 from .dualproof import dual_h_bound, prove_no_cqlf
-from .engine import Engine, Family, check_budget, check_rtol, dt_exponent
-from .ladder import PC_MAX_ORDER, RUNG_SOLVES, climb_max_h, climb_rates, plan_ladder
+from .engine import check_budget, check_rtol
+from .ladder import climb_max_h, plan_ladder
 from .polynomial import degree_plan, sector_degree
-from .protocol import at_gain_max_h, at_gain_rates, wrap_counterexample
+from .protocol import at_gain_max_h, wrap_counterexample
 from .quadratic import max_h_cqlf
 from .sector import max_h_sprocedure
-from .sector_rates import rates_sprocedure
 
-__all__ = ["max_certified_h", "max_decay_rate", "own_h", "own_rates", "cheap_candidates",
-           "Candidate", "dual_h_bound", "prove_no_cqlf"]
+__all__ = ["max_certified_h", "own_h", "own_rates", "cheap_candidates", "Candidate",
+           "dual_h_bound", "prove_no_cqlf"]
 
 Progress = Callable[[SearchStep], None]
 
@@ -182,8 +177,12 @@ def max_certified_h(
     if dwell is not None:
         from .dwell import max_h_dwell  # noqa: PLC0415 - no cycle
 
+        # one answer per question: the arbitrary-switching answer proves every dwell
+        arb = max_certified_h(gs, rtol=rtol, max_solves=max_solves, progress=progress,
+                              time_limit=time_limit)
         return max_h_dwell(gs, dwell, rtol=max(rtol, 1e-6), max_solves=max_solves,
-                           falsify=falsify, falsify_options=falsify_options, progress=progress)
+                           falsify=falsify, falsify_options=falsify_options, progress=progress,
+                           best_arbitrary=arb.certificate)
     t0 = time.perf_counter()
     deadline = Deadline(time_limit)
     rtol = check_rtol(rtol)
@@ -383,220 +382,3 @@ def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
                    falsify_searches=len(runs), falsify_products=products,
                    falsify_seconds=secs, seconds=time.perf_counter() - t0,
                    time_limited=r.time_limited or limited)
-
-
-@pinned
-def max_decay_rate(
-    gs: GraphSet,
-    h: float | str | Fraction,
-    *,
-    rtol: float = 1e-6,
-    max_solves: int = 40,
-    progress: Progress | None = None,
-    degree: int | str = 2,
-    degree_options: Mapping[str, Any] | None = None,
-    sector: object = None,
-    method: str = "auto",
-    order: int | None = None,
-    time_limit: float | None = None,
-) -> DecayRateResult:
-    """The best certified decay rates at a sampling period ``h``.
-
-    Three searches share their candidates: the largest CT rate ``rho_c`` (with consensus,
-    ``kappa = 1``), the smallest DT factor ``kappa`` (with ``rho_c = 0``), and the largest
-    combined rate ``alpha = min(rho_c, -ln(kappa)/2)`` certified by one ``P``.
-
-    Parameters
-    ----------
-    gs : GraphSet
-    h : float, str or Fraction
-        Sampling period (read exactly: ``"0.6"`` is 3/5).
-    rtol : float
-        Relative tolerance of each search.
-    max_solves : int
-        SDP budget per search.
-    progress : callable, optional
-    degree : "auto" or even int
-        Degree of ``V``: ``2`` (default) the CQLF; ``4``, ``6``, ...: also every degree up to
-        it, each rate raised where a polynomial ``V`` certifies more; ``"auto"``: degrees 4, 6,
-        8 while a rate is more than ``degree_options["target"]`` below its mode-wise limit and
-        the lifted size is within budget (as in :func:`max_certified_h`). Rates keep the
-        quadratic units (``|y| ~ exp(-rho_c t_c) kappa^(t_d / 2)``).
-    degree_options : mapping, optional
-        As in :func:`max_certified_h`.
-    sector : Sector, pair or "G1,G2", optional
-        The best rates of ``V`` certified for every odd coupling in the sector
-        (:func:`lmicons.search.sector_rates.rates_sprocedure`).
-    method : {"auto", "path-complete"}
-        ``"path-complete"``: also lower the DT factor with path-complete certificates of
-        orders 1 to ``order`` (default 4; :func:`lmicons.min_kappa_path_complete`). They claim
-        a DT factor per DT step and no CT rate, so ``rho_c`` and ``alpha`` keep their
-        quadratic (or SOS) certificates and ``kappa_certificate`` may become path-complete.
-    order : int, optional
-    time_limit : float, optional
-        Seconds of wall-clock time (default None: the budgets count work); a result it cut
-        says so in ``time_limited``.
-
-    Returns
-    -------
-    DecayRateResult
-        ``rho_c``, ``kappa``, ``alpha`` with their certificates (``certificate`` certifies
-        ``alpha``), the mode-wise limits and the paper's printed formulas.
-
-    Raises
-    ------
-    ArgumentError
-        Bad ``h`` or ``rtol``.
-
-    Examples
-    --------
-    >>> r = max_decay_rate(GraphSet.example("path-3"), "0.6")
-    >>> round(r.rho_c, 5), round(r.kappa, 5), round(r.alpha, 5)       # not the paper's 0.16
-    (1.0, 0.64, 0.22314)
-    >>> r.certificate.check().valid
-    True
-
-    Notes
-    -----
-    For undirected sets (``P = I``) and single diagonalizable digraphs
-    (``P = (V V^*)^{-1}``) the closed forms of docs/DESIGN.md section 5 are reached with no SDP.
-    """
-    t0 = time.perf_counter()
-    deadline = Deadline(time_limit)
-    hq = to_level(h, "h")
-    rtol = check_rtol(rtol)
-    check_budget(max_solves)
-    if sector is not None:
-        sec = as_sector(sector)
-        sector_degree(degree, sector)
-        if max_solves < 1:
-            raise ArgumentError(f"max_solves must be an integer >= 1, got {max_solves!r}")
-        if sec.is_linear:
-            # the linear protocol at gamma h; CT rates times gamma
-            return at_gain_rates(max_decay_rate(
-                gs, sec.gamma1 * hq, rtol=rtol, max_solves=max_solves, progress=progress,
-                degree=degree, degree_options=degree_options, method=method, order=order,
-                time_limit=time_limit), sec, hq)
-        return rates_sprocedure(gs, hq, sec, rtol=rtol, max_solves=max_solves,
-                                progress=progress, method=method)
-    dopts = _degree_options(degree, degree_options)
-    if method not in ("auto", "path-complete"):
-        raise ArgumentError(f"method must be 'auto' or 'path-complete' for rates, got "
-                            f"{method!r}")
-    hf = float(hq)
-    b = analytic_bounds(gs, hq)
-    rho_lim, kap_lim, alpha_lim = b.rho_c_limit, b.kappa_limit, b.alpha_limit
-    assert rho_lim is not None and kap_lim is not None
-    dis = ct_mode_disproof(gs) or dt_mode_disproof(gs, hq)
-    if dis is not None:
-        return DecayRateResult(Verdict.DISPROVED, hf, 0.0, 1.0, 0.0, rho_lim, kap_lim, alpha_lim,
-                               None, None, None, 0, (), f"no consensus at h = {hq}: {dis}",
-                               time.perf_counter() - t0, graph_set=gs.name,
-                               paper_rates=b.paper_rates, disproof=dis)
-    lbars = list(orthonormal_reduced(gs))
-    steps: list[SearchStep] = []
-    problems: dict[str, CQLFProblem] = {}
-
-    def problem(key: str) -> Callable[[], CQLFProblem]:
-        def make() -> CQLFProblem:
-            if key not in problems:
-                problems[key] = make_cqlf_problem(lbars, ct=(key == "ct+dt"), dt=True)
-            return problems[key]
-        return make
-
-    a_lim = alpha_lim if alpha_lim is not None else rho_lim
-    fams: list[Family] = [
-        KappaFamily(gs, lbars, problem("dt"), limit=dt_exponent(kap_lim), base=0.0, h=hq),
-        RhoFamily(gs, lbars, problem("ct+dt"), limit=rho_lim, base=0.0, h=hq),
-        AlphaFamily(gs, lbars, problem("ct+dt"), limit=a_lim, base=0.0, h=hq),
-    ]
-    cands = cheap_candidates(gs, h=hf)
-    engines = []
-    total = 0
-    for fam in fams:
-        eng = Engine(fam, rtol, max_solves, steps, progress, deadline=deadline)
-        for cand in cands:
-            eng.add(cand)
-        eng.run()
-        total += eng.solves
-        cands = cands + [p.cand for p in sorted(eng.pool, key=lambda p: -p.theta)[:2]
-                         if p.cand.label.startswith("SDP")]
-        engines.append(eng)
-    results = [eng.certificate(gs) for eng in engines]
-    (kc, _), (rc, _), (ac, ares) = results
-    # the combined-rate certificate also certifies its own rho_c and kappa: keep the best
-    if ac is not None and (rc is None or ac.rho_c > rc.rho_c):
-        rc = ac
-    if ac is not None and (kc is None or ac.kappa < kc.kappa):
-        kc = ac
-    seconds = time.perf_counter() - t0
-    rho = float_below(rc.rho_c) if rc else 0.0
-    kap = float_above(kc.kappa) if kc else 1.0
-    alpha = ac.alpha if ac else 0.0
-    if ac is None:
-        why = ares.reason if ares is not None else "no candidate P certifies consensus at h"
-        return DecayRateResult(Verdict.INCONCLUSIVE, hf, rho, kap, 0.0, rho_lim, kap_lim,
-                               alpha_lim, None, rc, kc, total, tuple(steps),
-                               f"no certificate of a combined rate: {why}", seconds,
-                               graph_set=gs.name, paper_rates=b.paper_rates)
-    reason = "every rate proved exactly by its certificate"
-    if b.rates_closed_form:
-        reason += ("; the mode-wise limits are the best values possible here (suprema; the "
-                   "closed forms for undirected sets and single digraphs)")
-    short = [name for name, got, lim in (("rho_c", rho, rho_lim), ("alpha", alpha, a_lim))
-             if lim > 0 and got < lim * (1 - rtol)]
-    if kc is not None and dt_exponent(kap) < dt_exponent(kap_lim) * (1 - rtol):
-        short.append("kappa")
-    if short:
-        reason += (f"; {', '.join(short)} stayed more than rtol = {rtol:g} from the limit "
-                   "(for directed switching sets the CQLF may be conservative; for a "
-                   "non-diagonalizable L the supremum is not attained)")
-    out = DecayRateResult(Verdict.CERTIFIED, hf, rho, kap, alpha, rho_lim, kap_lim, alpha_lim,
-                          ac, rc, kc, total, tuple(steps), reason, seconds, graph_set=gs.name,
-                          paper_rates=b.paper_rates)
-    if degree_plan(degree)[0] >= 2 and max_solves > 0 and short:
-        out = climb_rates(gs, out, degree=degree, progress=progress, deadline=deadline,
-                          **dopts)
-    if method == "path-complete" and max_solves > 0 and "kappa" in short:
-        out = _path_complete_kappa(gs, hq, out, order or PC_MAX_ORDER, rtol=dopts.get(
-            "rtol", 1e-4), max_solves=dopts.get("max_solves", RUNG_SOLVES),
-            progress=progress, deadline=deadline)
-    if deadline.hit:
-        out = replace(out, time_limited=True, reason=out.reason + deadline.note())
-    return out
-
-
-def _path_complete_kappa(gs: GraphSet, hq: Fraction, r: DecayRateResult, order: int, *,
-                         rtol: float, max_solves: int, progress: Progress | None,
-                         deadline: Deadline) -> DecayRateResult:
-    """Lower the DT factor with path-complete certificates of orders 1..order (each started
-    from the one below; the CQLF's kappa certificate starts order 1). A path-complete
-    certificate claims a DT factor per DT step and no CT rate, so only ``kappa`` moves."""
-    from .pathcomplete import min_kappa_path_complete  # noqa: PLC0415
-
-    best = r.kappa_certificate
-    # order 1 starts from the CQLF's kappa certificate (a polynomial one cannot be lifted)
-    start = best if isinstance(best, Certificate) else None
-    steps = list(r.trace)
-    solves = 0
-    t0 = time.perf_counter()
-    for k in range(1, order + 1):
-        if deadline.expired():
-            break
-        res = min_kappa_path_complete(gs, hq, k, rtol=rtol, max_solves=max_solves,
-                                      start=start, progress=progress, steps=steps,
-                                      deadline=deadline)
-        solves += res.solves
-        if res.certificate is None:
-            break
-        start = res.certificate
-        if best is None or res.certificate.kappa < best.kappa:
-            best = res.certificate
-    if best is r.kappa_certificate:
-        return replace(r, trace=tuple(steps), sdp_solves=r.sdp_solves + solves,
-                       seconds=r.seconds + time.perf_counter() - t0)
-    note = (f"; kappa lowered by a path-complete certificate of order {best.order} (a DT "
-            f"factor per DT step; it claims no CT rate)")
-    return replace(r, kappa=float_above(best.kappa), kappa_certificate=best,
-                   trace=tuple(steps), sdp_solves=r.sdp_solves + solves,
-                   seconds=r.seconds + time.perf_counter() - t0, reason=r.reason + note)

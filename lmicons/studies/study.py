@@ -48,7 +48,8 @@ from ..model.graphinput import _ExactLoader
 from ..model.graphs import GraphSet
 from ..proofs.exact import fraction_str, to_fraction, to_level
 from ..search.certify import certify
-from ..search.maxh import max_certified_h, max_decay_rate
+from ..search.maxh import max_certified_h
+from ..search.rates import max_decay_rate
 
 __all__ = ["TASKS", "Study", "StudyRow", "load_study", "row_id", "task_function"]
 
