@@ -20,10 +20,15 @@ lmicons max-h   directed-switching-pair --quiet --save proofs/directed-switching
 lmicons falsify directed-switching-pair --h 806117282263/1000000000000 --modes DT \
                 --save proofs/directed-switching-pair-counterexample.json || test $? -eq 1   # exit 1: DISPROVED
 lmicons max-h   chain-and-ring-6 --quiet --save proofs/chain-and-ring-6-max-h-stochastic.json
+lmicons max-h   complex-mode-4 --quiet --save proofs/complex-mode-4-max-h-complex-polytope.json \
+                --save-counterexample proofs/complex-mode-4-counterexample.json
 lmicons max-h   paper-example-2 --sector 0.5,1 --quiet --save proofs/paper-example-2-sector-max-h.json
 lmicons max-h   directed-switching-pair --dwell 3,dt --quiet --save proofs/directed-switching-pair-dwell3-max-h.json
-lmicons max-h   directed-switching-pair --dwell 2,0.1 --quiet --no-falsify \
-                --save proofs/directed-switching-pair-dwell2-tau0.1-max-h.json
+# the dwell search's own certificate (max-h --dwell 2,0.1 answers with the arbitrary-switching
+# polytope, which proves more)
+python -c "import lmicons; from lmicons.search.dwell import max_h_dwell; \
+max_h_dwell(lmicons.GraphSet.example('directed-switching-pair'), lmicons.Dwell(2, '1/10'), \
+falsify=False).certificate.save('proofs/directed-switching-pair-dwell2-tau0.1-max-h.json')"
 lmicons max-h   directed-switching-pair --dwell 2,dt --quiet \
                 --save-counterexample proofs/directed-switching-pair-dwell2-counterexample.json
 for f in proofs/*.json; do lmicons check "$f" > /dev/null && echo "valid: $f"; done

@@ -39,6 +39,7 @@ SDP_EXAMPLES = 15 if PROFILE == "lmicons" else 150
 #: The built-in examples the package documents.
 EXAMPLES = (
     "chain-and-ring-6",
+    "complex-mode-4",
     "directed-ring-6",
     "directed-switching-pair",
     "leader-chain-4",

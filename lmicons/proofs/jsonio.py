@@ -216,6 +216,11 @@ class ConsensusOnly:
         """1: this kind claims consensus, no DT factor."""
         return Fraction(1)
 
+    @property
+    def alpha(self) -> float:
+        """0.0: no combined rate."""
+        return 0.0
+
 
 class JSONFile:
     """Mixin of every proof-file kind: ``save(path)`` writes ``self.to_dict()`` in lmicons'

@@ -333,8 +333,10 @@ def _what(best: _Best) -> str:
         return (f"a path-complete Lyapunov function ({len(c.pieces)} quadratic pieces on the "
                 f"De Bruijn graph of order {best.order})")
     if best.kind == "polytope":
-        return (f"an invariant polytope ({len(c.vertices)} vertices; its norm contracts every "
-                f"DT map by lambda = {decimal_str(c.lam, up=True)})")
+        what = ("a balanced complex polytope" if type(c).__name__.startswith("Complex")
+                else "an invariant polytope")
+        return (f"{what} ({len(c.vertices)} vertices; its norm contracts every DT map by "
+                f"lambda = {decimal_str(c.lam, up=True)})")
     return "the stochastic bound (h d_max < 1, a spanning tree in every graph)"
 
 

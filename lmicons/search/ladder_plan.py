@@ -109,7 +109,8 @@ def certificate_rung(cert: Any) -> tuple[str, int | None, int | None]:
     ``"path-complete"``, ``"polytope"``, ``"stochastic"``, ``"s-procedure"`` for a sector
     certificate), its order (SOS half-degree or De Bruijn order; None where it has none) and
     the degree of its Lyapunov function (None for the polytope and stochastic kinds, which are
-    not polynomial). A linear-sector wrapper has its wrapped certificate's.
+    not polynomial); both polytope kinds, real and complex, are ``"polytope"``. A linear-sector
+    wrapper has its wrapped certificate's.
 
     Examples
     --------
@@ -117,6 +118,7 @@ def certificate_rung(cert: Any) -> tuple[str, int | None, int | None]:
     >>> certificate_rung(lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6").certificate)
     ('cqlf', None, 2)
     """
+    from ..proofs.complex_polytope import ComplexPolytopeCertificate  # noqa: PLC0415
     from ..proofs.pathcomplete import PathCompleteCertificate  # noqa: PLC0415
     from ..proofs.polynomial import PolynomialCertificate  # noqa: PLC0415
     from ..proofs.polytope import PolytopeCertificate  # noqa: PLC0415
@@ -128,7 +130,7 @@ def certificate_rung(cert: Any) -> tuple[str, int | None, int | None]:
         return "sos", inner.d, inner.degree
     if isinstance(inner, PathCompleteCertificate):
         return "path-complete", inner.order, 2
-    if isinstance(inner, PolytopeCertificate):
+    if isinstance(inner, (PolytopeCertificate, ComplexPolytopeCertificate)):
         return "polytope", None, None
     if isinstance(inner, StochasticCertificate):
         return "stochastic", None, None

@@ -425,7 +425,9 @@ def verify_row(row: Mapping[str, Any], out: str | Path, *, source: str = "rows.j
         same("degree", _degree(cert), rf, "the certificate's degree")
         if "kind" in row:
             same("kind", certificate_rung(cert)[0], rf, "the certificate's kind")
-        if getattr(cert, "rho_c", 0) != 0 or getattr(cert, "kappa", 1) != 1:
+        # (a polytope norm's rates follow from its lambda: it proves them too, issue 25)
+        if certificate_rung(cert)[0] != "polytope" and (
+                getattr(cert, "rho_c", 0) != 0 or getattr(cert, "kappa", 1) != 1):
             miss(rf, "the certificate claims rates, not the plain consensus of max-h")
     if task == "max-h" and cex is not None:
         same("h_fals", float_above(cex.h), cf, "the counterexample's h rounded up")
