@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 from conftest import fraction_complex_polytope_oracle, switching_products_spectral_radius
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import lmicons
@@ -312,3 +312,41 @@ def test_agents_with_dynamics_use_the_same_kind():
     A = np.eye(gs.dim) - float(h) * np.array(rational_reduced(gs)[0].tolist(), dtype=float)
     ev = np.linalg.eigvals(A)
     assert abs(ev).max() < float(cert.lam) < 1 and abs(ev[np.argmax(abs(ev))].imag) > 1e-6
+
+
+@st.composite
+def ring_and_tree(draw):
+    """A weighted directed ring (weights 1-3: complex eigenvalues) and a random tree rooted at
+    agent 1 with weak weights (1/4, 1/2): the ring is usually the mode behind h_nec."""
+    n = draw(st.integers(3, 5))
+    w = draw(st.lists(st.sampled_from([1, 2, 3]), min_size=n, max_size=n))
+    ring = [[F(w[i]) if j == (i - 1) % n else F(0) for j in range(n)] for i in range(n)]
+    tree = [[F(0)] * n for _ in range(n)]
+    for i in range(1, n):
+        tree[i][draw(st.integers(0, i - 1))] = draw(st.sampled_from([F(1, 4), F(1, 2)]))
+    return lmicons.GraphSet.from_adjacency([ring, tree], names=["ring", "tree"])
+
+
+@settings(max_examples=8, deadline=None)
+@given(ring_and_tree())
+def test_random_sets_with_a_complex_critical_mode(gs):
+    """Random ring-and-tree sets: where the mode behind h_nec fails through a complex pair, a
+    certificate grown from that mode at 0.98 h_nec (when the growth closes: most do) passes
+    the Fraction-only oracle from its file, numpy sees every DT product of up to 6 steps
+    converge at its h, and the mode alone diverges just above h_nec (lmicons' cycle check)."""
+    b = lmicons.analytic_bounds(gs)
+    g = b.h_nec_graph
+    A = _maps(gs, b.h_nec)[gs.graph_names.index(g)]
+    ev = np.linalg.eigvals(A)
+    lead = ev[np.argmax(abs(ev))]
+    if abs(lead.imag) < 1e-6:
+        return                                              # a real critical eigenvalue
+    h = F(b.h_nec * 0.98).limit_denominator(10**6)
+    a = build_polytope(gs, h, [("DT", g)], max_vertices=200, max_lps=2000)
+    if a.certificate is None:
+        return                                              # the other mode matters
+    assert isinstance(a.certificate, ComplexPolytopeCertificate)
+    assert fraction_complex_polytope_oracle(json.loads(json.dumps(a.certificate.to_dict())))
+    assert switching_products_spectral_radius(gs.laplacians, float(h), 6) < 1
+    above = F(b.h_nec * (1 + 1e-9)).limit_denominator(10**12)
+    assert lmicons.check_cycle(gs, above, [("DT", g)]).valid

@@ -261,6 +261,7 @@ def build_polytope(
     bits: int = 40,
     prune: bool = True,
     margin: float = 0.9,
+    max_complex_vertices: int | None = None,
 ) -> PolytopeAttempt:
     """Grow an invariant polytope from a candidate cycle at ``h`` and round it exactly.
 
@@ -295,6 +296,13 @@ def build_polytope(
         (default 0.9: on a 10-agent set of relabelled digraph copies the polytope at
         ``h = h_cross (1 - 2e-3)`` closed with 1698 vertices, with 1894 at margin 0.5 and
         not within 6000 at margin 0; nearer the crossing the margin changes little).
+
+    max_complex_vertices : int, optional
+        The vertex budget when the cycle's leading eigenvalue is a complex pair (a balanced
+        complex polytope; default ``max_vertices``). Its memberships are SOCPs, about 10-20
+        times an LP's cost at a few hundred vertices, and the complex polytopes that close are
+        small (6-160 vertices on the rings of benchmarks/bench_exact_limit.py), so the ladder
+        gives them a smaller budget.
 
     Returns
     -------
@@ -342,6 +350,8 @@ def build_polytope(
     if not 0 <= margin < 1:
         raise ArgumentError(f"margin must be in [0, 1), got {margin}")
     cplx = bool(np.iscomplexobj(v0))
+    if cplx and max_complex_vertices is not None:
+        max_vertices = min(max_vertices, max_complex_vertices)
     A = [np.eye(N) - float(hq) * L for L in lrats]
     scale = r + margin * (1 - r)
     B = [a / scale for a in A]

@@ -236,8 +236,12 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
             continue
         prev = best.h
         sdp_rungs += 1
+        # below the target the rung's own search aims at the caller's goal, not the coarser
+        # per-rung tolerance (the SOS and path-complete searches stop within their rtol)
+        rung_rtol = min(rtol, max(goal, 1e-6)) if auto and width(best.h) <= target else rtol
         if rung.kind == "sos":
-            res = max_h_at_degree(gs, rung.order, best.h, upper, rtol=rtol, max_solves=budget,
+            res = max_h_at_degree(gs, rung.order, best.h, upper, rtol=rung_rtol,
+                                  max_solves=budget,
                                   form=form, progress=progress, steps=steps, deadline=deadline)
             solves += res.solves
             if res.certificate is not None and float(res.certificate.h) > best.h:
@@ -246,7 +250,7 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
                                      width(best.h), res.solves, res.seconds,
                                      "certified" if res.certificate is not None else res.reason))
         else:
-            pres = max_h_path_complete(gs, rung.order, best.h, upper, rtol=rtol,
+            pres = max_h_path_complete(gs, rung.order, best.h, upper, rtol=rung_rtol,
                                        max_solves=budget, solver=solver, start=pc_start,
                                        progress=progress, steps=steps, deadline=deadline)
             solves += pres.solves

@@ -41,7 +41,7 @@ REFINE_WORK = 6.0
 # reference machine, measured once: benchmarks/bench_exact_limit.py); formulas of the sizes
 # only, so the same input gives the same plan everywhere
 _POLY_UNIT, _POLY_BASE = 0.01, 2.2    # a polytope build: 0.01 2.2^N (vertices grow with N)
-_SOS_UNIT = 3e-6                      # an SOS solve: 3e-6 M^4 (M the lifted size)
+_SOS_UNIT = 1.1e-6                    # an SOS solve: 1.1e-6 M^4.5 (M the lifted size)
 _PC_UNIT = 2e-5                       # a path-complete solve: 2e-5 m^(k+1) N^3
 
 
@@ -86,9 +86,12 @@ POLYTOPE_MAX_N = 12
 #: polytopes there that the exact scaling cannot) - and per build at most 3000 vertices held
 #: (the certificate's exact check is quadratic in them: 27 s of CPU at 1574 vertices, the
 #: growth and rounding 10 s), 60 generations (22 used at n = 10) and 16000 membership tests
-#: (about ``m + 1`` per vertex). A failed rung at 10 agents costs about 15 s of CPU per build
+#: (about ``m + 1`` per vertex). A failed rung at 10 agents costs about 15 s of CPU per build.
+#: A balanced complex polytope (a complex leading pair) gets 600 vertices: its memberships are
+#: SOCPs, 10-20 times an LP, and those that close are small (6-160 vertices on the rings of
+#: benchmarks/bench_exact_limit.py); a failed complex build at 12 agents costs about 13 s
 POLYTOPE_BUDGET = {"max_attempts": 2, "widen": 5000.0, "max_vertices": 3000,
-                   "max_generations": 60, "max_lps": 16000}
+                   "max_generations": 60, "max_lps": 16000, "max_complex_vertices": 600}
 
 
 #: SDP solves of one rung (its own search: midpoint, secant steps, jumps) while its solves
@@ -216,9 +219,9 @@ def predicted_work(rung: Rung, gs: GraphSet, solves: int = RUNG_SOLVES, builds: 
     """The work a rung is predicted to cost, in work units (about a second of one core of
     the reference machine), from the sizes alone: a polytope build ``0.01 * 2.2^N`` (the
     vertices grow about geometrically with the dimension ``N = gs.dim``: 0.01-0.2 at 4-6
-    agents, 1-4 at 8, 20-50 at 10, measured), an SOS solve ``3e-6 M^4`` (0.03 at ``M = 10``,
-    0.5 at 20, 8-20 at 35), a path-complete solve ``2e-5 m^(k+1) N^3`` (4 at order 3 with 15
-    agents and ``m = 3``), times the rung's solves (or builds).
+    agents, 1-4 at 8, 20-50 at 10, measured), an SOS solve ``1.1e-6 M^4.5`` (0.03 at
+    ``M = 10``, 0.5-1 at 20, 8-20 at 35), a path-complete solve ``2e-5 m^(k+1) N^3`` (4 at
+    order 3 with 15 agents and ``m = 3``), times the rung's solves (or builds).
 
     Examples
     --------
@@ -227,13 +230,13 @@ def predicted_work(rung: Rung, gs: GraphSet, solves: int = RUNG_SOLVES, builds: 
     >>> round(predicted_work(Rung("polytope", 0, 4), pair), 3)
     0.234
     >>> round(predicted_work(Rung("sos", 2, 10), pair), 2)              # 12 solves at M = 10
-    0.36
+    0.42
     """
     N = gs.dim
     if rung.kind == "polytope":
         return builds * _POLY_UNIT * _POLY_BASE ** N
     if rung.kind == "sos":
-        return solves * _SOS_UNIT * float(rung.size) ** 4
+        return solves * _SOS_UNIT * float(rung.size) ** 4.5
     if rung.kind == "path-complete":
         return solves * _PC_UNIT * gs.m ** (rung.order + 1) * float(N) ** 3
     return 0.0

@@ -31,10 +31,13 @@ each membership into an LP (the real polytope of the ``p`` rotated copies of eve
 ``R^(2N)``, which :class:`~lmicons.solvers.polytope_lp.AbscoNorm` solves warm), but its gauge
 exceeds the complex one by up to ``1 / cos(pi / p)``, and the orbit of a leading eigenvector
 ``e^(i k phi) v`` lies on the boundary of the complex polytope: a polygonal growth adds those
-points as new vertices until the margin of the scaled maps absorbs ``1 / cos(pi / p) - 1``,
-which near the crossing (margin ``~1e-7``) takes ``p`` in the thousands. Measured on
-the 8-agent ring with a random digraph (``benchmarks/bench_exact_limit.py``): the cones close
-the polytope with 146 vertices; with 16-gons the growth passed 3000 vertices.
+points as new vertices until the margin of the scaled maps absorbs ``1 / cos(pi / p) - 1``.
+Measured (benchmarks/bench_complex_membership.py, the same cycle, maps and start): on a directed
+8-ring with a random digraph 5e-7 below the crossing the cones close with 126 complex vertices in
+3.4 s, while 8-, 16- and 64-gons pass the 3000 real vertices of the budget; 1e-3 below the
+crossing 8- and 16-gons close with about 2240 real vertices (280-560 complex ones), the cones
+with 122; on four agents whose limit is one complex mode, 6 complex vertices against 1176 real
+ones (8-gons, 50 generations).
 
 Nothing here is trusted by a certificate: the exact step
 (:mod:`lmicons.search.polytope_exact`) re-solves every membership over ``Q[i]`` and
