@@ -95,7 +95,8 @@ def main() -> None:
             secs = time.perf_counter() - t0
             row = {"family": family, "n": 10, "m": 3, "seed": seed, "h_nec": r.h_nec,
                    "h_lo": r.h_lo, "h_fals": None if cex is None else float(cex.h),
-                   "cycle": None if cex is None else lmicons.counterexamples.cycles.cycle_str(cex.cycle),
+                   "cycle": (None if cex is None
+                             else lmicons.counterexamples.cycles.cycle_str(cex.cycle)),
                    "searches": len(runs), "products": sum(x.products for x in runs),
                    "seconds": secs}
             if cex is not None and r.h_lo < float(cex.h) * (1 - 1e-6):

@@ -24,14 +24,23 @@ systems"): the network switches arbitrarily between CT modes ``dx/dt = -L_s x`` 
 * ``dwell=Dwell(K, tau)`` on the functions above, :func:`dwell_table`, :func:`min_dwell`,
   :func:`plot_dwell` -
   switching with dwell times: each DT graph held for at least ``K`` steps, each CT graph
-  for at least ``tau`` (:mod:`lmicons.search.dwell`, :mod:`lmicons.search.dwelldecide`);
+  for at least ``tau`` (:mod:`lmicons.search.dwell`, :mod:`lmicons.search.dwelldecide`,
+  :mod:`lmicons.search.dwelltable`);
 * ``agent=Agent(A, B, K)`` on the functions above - agents with dynamics of their own
   (double integrators, general linear agents; Euler or sampled-data DT modes): one reduction
   to the disagreement family, then every question and certificate kind as for single
   integrators (:mod:`lmicons.model.agent`);
+* :func:`certify_delay` / :func:`max_delay` - CT switching with a communication delay
+  ``tau`` (``Delay(tau=..., structure="relative" | "neighbours")``): Lyapunov-Krasovskii
+  certificates against single-mode counterexamples (:mod:`lmicons.search.delay`);
 * :func:`check` / :func:`load_certificate` - re-prove a certificate with no solver;
 * :func:`run_sweep` / :func:`load_study` / :func:`random_graph_set` - studies over many
-  graph sets on Dask, resumable, with a summary by ``(n, m)``.
+  graph sets on Dask, resumable, with a summary by ``(n, m)``;
+* :func:`export_certificate` / :func:`latex_table` / :func:`plot_ladder` /
+  :func:`rate_curve` / :func:`plot_level_set` - a proof's matrices for NumPy, MATLAB or CSV,
+  LaTeX tables, figures of a ``max-h`` run, of the rates against ``h`` and of a certificate's
+  level set (:mod:`lmicons.reports`); :meth:`GraphSet.load` also reads CSV edge lists,
+  GraphML and MATLAB files.
 
 Examples
 --------
@@ -41,12 +50,14 @@ Examples
 <Verdict.CERTIFIED: 'certified'>
 """
 
+from . import _start  # noqa: F401 - first: Ctrl-C during the imports of a command
 from .counterexamples.bestcycle import BestCycle, best_cycle
 from .counterexamples.cycles import CycleCheck, check_cycle
 from .counterexamples.dwell import DwellCounterexample
 from .counterexamples.falsify import find_counterexample, find_growing_product, smallest_falsified_h
 from .counterexamples.hfals import FalsifiedH
 from .counterexamples.smp import max_growth_product
+from .delayresults import DelayCertifyResult, MaxDelayResult
 from .errors import (
     AgentError,
     ArgumentError,
@@ -60,12 +71,15 @@ from .errors import (
 )
 from .model.agent import Agent
 from .model.bounds import AnalyticBounds, analytic_bounds, nonlinear_protocol_bound
+from .model.delay import Delay
 from .model.dwell import Dwell
 from .model.families import random_graph_set
 from .model.graphs import GraphSet, example_names
 from .model.sector import Coupling, Sector
 from .proofs.complex_polytope import ComplexPolytopeCertificate
 from .proofs.counterexample import Counterexample
+from .proofs.delay import DelayCertificate
+from .proofs.delay_root import DelayCounterexample
 from .proofs.dwell import DwellCertificate
 from .proofs.linear_sector import LinearSectorCertificate
 from .proofs.pathcomplete import PathCompleteCertificate, de_bruijn
@@ -76,6 +90,11 @@ from .proofs.registry import check, load_certificate
 from .proofs.sector import SectorCertificate, SectorCounterexample
 from .proofs.stochastic import StochasticCertificate, stochastic_certificate
 from .proofs.verify import CheckResult
+from .reports.export import CertificateMatrices, certificate_matrices, export_certificate
+from .reports.ladderplot import plot_ladder
+from .reports.latex import latex_table
+from .reports.levelset import plot_level_set
+from .reports.ratecurve import RateCurve, plot_rate_curve, rate_curve
 from .results import (
     CertifyResult,
     DecayRateResult,
@@ -88,7 +107,8 @@ from .results import (
     Verdict,
 )
 from .search.certify import certify
-from .search.dwelldecide import dwell_table, min_dwell
+from .search.delay import certify_delay, max_delay
+from .search.dwelltable import dwell_table, min_dwell
 from .search.invariant_polytope import polytope_certificate
 from .search.maxh import max_certified_h
 from .search.pathcomplete import (
@@ -115,6 +135,7 @@ __all__ = [
     "ArgumentError",
     "Certificate",
     "CertificateError",
+    "CertificateMatrices",
     "CertifyResult",
     "CheckResult",
     "Counterexample",
@@ -122,6 +143,10 @@ __all__ = [
     "CycleCheck",
     "FalsifyResult",
     "DecayRateResult",
+    "Delay",
+    "DelayCertificate",
+    "DelayCertifyResult",
+    "DelayCounterexample",
     "DimensionError",
     "Disproof",
     "Dwell",
@@ -132,6 +157,7 @@ __all__ = [
     "GraphSetError",
     "LmiconsError",
     "LmiconsWarning",
+    "MaxDelayResult",
     "MaxHResult",
     "PathCompleteCertificate",
     "PathCompleteResult",
@@ -139,6 +165,7 @@ __all__ = [
     "PolytopeCertificate",
     "ComplexPolytopeCertificate",
     "PolytopeSearchResult",
+    "RateCurve",
     "LadderStep",
     "Schedule",
     "SearchStep",
@@ -158,18 +185,23 @@ __all__ = [
     "analytic_bounds",
     "best_cycle",
     "certify",
+    "certify_delay",
     "certify_path_complete",
+    "certificate_matrices",
     "check",
     "check_cycle",
     "de_bruijn",
     "dwell_table",
     "example_names",
+    "export_certificate",
     "find_counterexample",
     "find_growing_product",
     "max_growth_product",
     "load_certificate",
+    "latex_table",
     "load_study",
     "max_certified_h",
+    "max_delay",
     "max_decay_rate",
     "max_h_polytope",
     "max_h_path_complete",
@@ -177,9 +209,13 @@ __all__ = [
     "min_kappa_path_complete",
     "nonlinear_protocol_bound",
     "plot_dwell",
+    "plot_ladder",
+    "plot_level_set",
+    "plot_rate_curve",
     "plot_simulation",
     "polytope_certificate",
     "random_graph_set",
+    "rate_curve",
     "read_table",
     "run_sweep",
     "simulate",

@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 # the shared vocabulary and the results of the searches live in their own modules
 from .searchresults import RUNG_NAMES, DecayRateResult, DegreeStep, LadderStep, MaxHResult
-from .verdicts import Disproof, SearchStep, Verdict, _sector_dict, _sector_text
+from .verdicts import Disproof, SearchStep, Verdict, _model_text, _sector_dict, _sector_text
 
 __all__ = ["Verdict", "Disproof", "SearchStep", "CertifyResult", "LadderStep", "DegreeStep",
            "MaxHResult", "DecayRateResult", "FalsifyResult", "RUNG_NAMES"]
@@ -72,6 +72,10 @@ class CertifyResult:
         protocol.
     time_limited : bool
         An explicit ``time_limit`` cut a search (see :class:`MaxHResult`).
+    kind : str or None
+        The kind of ``certificate``, as in :attr:`MaxHResult.kind` (``"cqlf"``, ``"sos"``,
+        ``"path-complete"``, ``"polytope"``, ``"stochastic"``, ``"s-procedure"``); None
+        without a certificate.
 
     Examples
     --------
@@ -102,10 +106,13 @@ class CertifyResult:
     counterexample: Counterexample | None = None
     sector: Any = None
     time_limited: bool = False
+    model: str = "single integrator"
+    kind: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "verdict": self.verdict.name, "reason": self.reason, "graph_set": self.graph_set,
+            "model": self.model, "kind": self.kind,
             "sector": _sector_dict(self.sector),
             "counterexample": None if self.counterexample is None
             else self.counterexample.to_dict(),
@@ -124,7 +131,7 @@ class CertifyResult:
                  + ("" if self.rho_c_exact == 0 and self.kappa_exact == 1 else
                     f", rho_c = {fraction_str(self.rho_c_exact)}, "
                     f"kappa = {fraction_str(self.kappa_exact)}")
-                 + _sector_text(self.sector),
+                 + _sector_text(self.sector) + _model_text(self.model),
                  f"  {self.reason}"]
         quadratic = self.certificate is None or type(self.certificate).__name__ in (
             "Certificate", "SectorCertificate")
@@ -136,8 +143,7 @@ class CertifyResult:
             else:
                 lines.append(f"  evidence: smallest margin {worst[1]:.3e} ({worst[0]})")
         if self.check is not None and self.verdict is Verdict.CERTIFIED:
-            what = "LMIs" if quadratic else "conditions"
-            lines.append(f"  exact check: {len(self.check.checks)} {what} proved over the "
+            lines.append(f"  exact check: {len(self.check.checks)} conditions proved over the "
                          f"rationals in {self.check.seconds:.3f}s")
         if self.sdp_solves:
             lines.append(f"  SDP solves: {self.sdp_solves}")
@@ -226,13 +232,14 @@ class FalsifyResult:
     budget_hit: bool = False
     sector: Any = None
     time_limited: bool = False
+    model: str = "single integrator"
 
     def to_dict(self) -> dict[str, Any]:
         def cyc(c: tuple | None) -> Any:
             return None if c is None else [step_to_list(s) for s in c]
         return {
             "verdict": self.verdict.name, "reason": self.reason, "graph_set": self.graph_set,
-            "sector": _sector_dict(self.sector),
+            "model": self.model, "sector": _sector_dict(self.sector),
             "h": fraction_str(self.h_exact), "max_length": self.max_length,
             "taus": [fraction_str(t) for t in self.taus], "modes": self.modes,
             "norm": self.norm, "products": self.products, "checks": self.checks,
@@ -250,7 +257,8 @@ class FalsifyResult:
 
     def __str__(self) -> str:
         lines = [f"{self.verdict.name}: counterexample search for {self.graph_set} at "
-                 f"h = {fraction_str(self.h_exact)}" + _sector_text(self.sector), ""]
+                 f"h = {fraction_str(self.h_exact)}" + _sector_text(self.sector)
+                 + _model_text(self.model), ""]
         if self.cycle is not None:
             lines.append(f"  cycle                {cycle_str(self.cycle)}")
             lines.append(f"  rho(T)               {self.check.rho:.10g}  (rigorous lower "

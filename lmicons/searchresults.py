@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 from .counterexamples.cycles import cycle_str
 from .proofs.exact import decimal_str, fraction_str
 from .proofs.jsonio import json_float
-from .verdicts import Disproof, SearchStep, Verdict, _sector_dict, _sector_text
+from .verdicts import Disproof, SearchStep, Verdict, _model_text, _sector_dict, _sector_text
 
 if TYPE_CHECKING:  # pragma: no cover
     from .proofs.counterexample import Counterexample
@@ -228,11 +228,15 @@ class MaxHResult:
     sector: Any = None
     kind: str = "cqlf"
     time_limited: bool = False
+    model: str = "single integrator"
+    pointwise: bool = False
 
     @property
     def gap(self) -> float:
         """Relative width ``(h_hi - h_lo) / h_hi`` of the bracket."""
-        return (self.h_hi - self.h_lo) / self.h_hi if self.h_hi > 0 else 0.0
+        if not self.h_hi > 0:
+            return 0.0
+        return (self.h_hi - self.h_lo) / self.h_hi if math.isfinite(self.h_hi) else 1.0
 
     @property
     def falsified_gap(self) -> float | None:
@@ -244,7 +248,7 @@ class MaxHResult:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "verdict": self.verdict.name, "graph_set": self.graph_set,
+            "verdict": self.verdict.name, "graph_set": self.graph_set, "model": self.model,
             "sector": _sector_dict(self.sector), "h_lo": self.h_lo,
             "h_lo_exact": None if self.certificate is None else fraction_str(self.certificate.h),
             "h_hi": self.h_hi, "h_hi_basis": self.h_hi_basis, "gap": self.gap,
@@ -266,6 +270,7 @@ class MaxHResult:
             "disproof": None if self.disproof is None else self.disproof.to_dict(),
             "trace": [s.to_dict() for s in self.trace],
             "degree": self.degree, "kind": self.kind, "time_limited": self.time_limited,
+            "pointwise": self.pointwise,
             "ladder": [r.to_dict() for r in self.ladder],
             "certificate": None if self.certificate is None else self.certificate.to_dict(),
         }
@@ -281,32 +286,52 @@ class MaxHResult:
                  "h_nec/gamma2": "consensus fails (f = gamma2 z: h_nec / gamma2), proved"}
         basis = names.get(self.h_hi_basis, self.h_hi_basis)
         lines = [f"{self.verdict.name}: largest certified h for {self.graph_set}"
-                 + _sector_text(self.sector), ""]
+                 + _sector_text(self.sector) + _model_text(self.model), ""]
         # printed lower ends are rounded down and upper ends up: the printed bracket
         # always contains the proved one
         lo = decimal_str(self.certificate.h if self.certificate is not None else self.h_lo,
                          up=False)
-        lines.append(f"  h_lo (certified, exact)   {lo}"
+        lines.append(("  h_lo (certified here)     " if self.pointwise else
+                      "  h_lo (certified, exact)   ") + lo
                      + ("" if self.certificate is None else
                         f"   = {fraction_str(self.certificate.h)}"))
         hi = decimal_str(self.h_hi, up=True) if math.isfinite(self.h_hi) else "inf"
-        lines.append(f"  h_hi                      {hi}   [{basis}]")
-        if self.h_hi_basis in ("solver", "s-procedure") and math.isfinite(self.h_hi_proved):
-            lines.append(f"  h_hi, proved              {decimal_str(self.h_hi_proved, up=True)}"
-                         f"   [{names.get(self.h_hi_proved_basis, self.h_hi_proved_basis)}]")
-        lines.append(f"  relative gap              {self.gap:.2e}")
+        # h_hi is shown only where it says something of its own: the certifying method's
+        # limit (a solver claim or a proof about the method); when it is h_fals or h_nec
+        # the bracket on the true limit below says it
+        if self.h_hi_basis not in ("h_nec", "h_fals", "h_nec/gamma2", "none"):
+            lines.append(f"  h_hi (method's limit)     {hi}   [{basis}]")
+            if self.h_hi_basis in ("solver", "s-procedure") and math.isfinite(
+                    self.h_hi_proved):
+                lines.append(f"  h_hi, proved              "
+                             f"{decimal_str(self.h_hi_proved, up=True)}   "
+                             f"[{names.get(self.h_hi_proved_basis, self.h_hi_proved_basis)}]")
+            lines.append(f"  relative gap              {self.gap:.2e}   (to h_hi)")
         if self.counterexample is not None:
             cyc = cycle_str(self.counterexample.cycle)
             cyc = cyc if len(cyc) <= 60 else cyc[:57] + "..."
             fals = decimal_str(self.counterexample.h, up=True)
             lines.append(f"  h_fals (disproved)        {fals}   [{cyc}]")
-            lines.append(f"  true limit in             [{lo}, {fals}]"
-                         f"   (relative width {self.falsified_gap:.2e})")
-        elif self.falsify_searches:
-            lines.append(f"  h_fals                    none found ({self.falsify_searches} "
-                         f"searches)")
-        lines.append(f"  h_nec (necessary)         {self.h_nec:.10g}"
-                     + ("" if self.sector is None else "   [= h_nec / gamma2]"))
+            if self.pointwise:
+                lines.append(f"  (each claim at its own h alone; relative distance "
+                             f"{self.falsified_gap:.2e})")
+            else:
+                lines.append(f"  true limit in             [{lo}, {fals}]"
+                             f"   (relative width {self.falsified_gap:.2e})")
+        else:
+            if self.falsify_searches:
+                lines.append(f"  h_fals                    none found "
+                             f"({self.falsify_searches} searches)")
+            up = self.h_hi if self.h_hi_basis in ("h_nec", "h_nec/gamma2") else (
+                self.h_hi_proved if self.h_hi_proved_basis == "h_nec" else math.inf)
+            if self.verdict is not Verdict.DISPROVED and 0 < up < math.inf and not \
+                    self.pointwise:
+                width = (up - self.h_lo) / up
+                lines.append(f"  true limit in             [{lo}, {decimal_str(up, up=True)}]"
+                             f"   (relative width {width:.2e}; the upper end is h_nec)")
+        if not self.pointwise:
+            lines.append(f"  h_nec (necessary)         {self.h_nec:.10g}"
+                         + ("" if self.sector is None else "   [= h_nec / gamma2]"))
         if self.paper_bound is not None:
             lines.append(f"  paper bound ({self.paper_theorem})    {self.paper_bound:.10g}")
         else:
@@ -398,13 +423,14 @@ class DecayRateResult:
     disproof: Disproof | None = None
     sector: Any = None
     time_limited: bool = False
+    model: str = "single integrator"
     counterexample: Counterexample | None = None
 
     def to_dict(self) -> dict[str, Any]:
         def c(x: Certificate | None) -> Any:
             return None if x is None else x.to_dict()
         return {
-            "verdict": self.verdict.name, "graph_set": self.graph_set,
+            "verdict": self.verdict.name, "graph_set": self.graph_set, "model": self.model,
             "sector": _sector_dict(self.sector), "h": self.h,
             "time_limited": self.time_limited,
             "rho_c": self.rho_c, "kappa": self.kappa, "alpha": self.alpha,
@@ -427,11 +453,19 @@ class DecayRateResult:
         def f(x: float | None) -> str:
             return "n/a" if x is None else f"{x:.10g}"
         lines = [f"{self.verdict.name}: best certified decay rates for {self.graph_set} at "
-                 f"h = {self.h:g}" + _sector_text(self.sector), ""]
+                 f"h = {self.h:g}" + _sector_text(self.sector) + _model_text(self.model), ""]
         lines.append(f"  {'':<26}{'certified':>16}{'mode-wise limit':>18}")
         lines.append(f"  {'rho_c (CT rate)':<26}{f(self.rho_c):>16}{f(self.rho_c_limit):>18}")
         lines.append(f"  {'kappa (DT factor)':<26}{f(self.kappa):>16}{f(self.kappa_limit):>18}")
         lines.append(f"  {'alpha (combined)':<26}{f(self.alpha):>16}{f(self.alpha_limit):>18}")
+        c = self.certificate
+        own = [f"{k} = {float(getattr(c, k)):.10g}" for k in ("rho_c", "kappa")
+               if c is not None and getattr(c, k, None) is not None]
+        if own:
+            # the rows are certified separately; alpha's one V certifies both rates together,
+            # each weaker than its row (rate --save writes it)
+            lines.append(f"  alpha's certificate: one V with {' and '.join(own)} together "
+                         "(the rows above are each certified on their own)")
         if self.paper_rates is not None:
             p = self.paper_rates
             lines.append(f"  paper's printed formulas ({p.theorem}): rho_c = {p.rho_c:.7g}, "

@@ -31,4 +31,6 @@ max_h_dwell(lmicons.GraphSet.example('directed-switching-pair'), lmicons.Dwell(2
 falsify=False).certificate.save('proofs/directed-switching-pair-dwell2-tau0.1-max-h.json')"
 lmicons max-h   directed-switching-pair --dwell 2,dt --quiet \
                 --save-counterexample proofs/directed-switching-pair-dwell2-counterexample.json
+lmicons max-delay paper-example-2 --quiet --save proofs/paper-example-2-max-delay.json \
+                --save-counterexample proofs/paper-example-2-max-delay-counterexample.json
 for f in proofs/*.json; do lmicons check "$f" > /dev/null && echo "valid: $f"; done

@@ -19,14 +19,18 @@ import lmicons
 #: Section heading -> the modules whose public names it lists, in page order.
 SECTIONS: dict[str, tuple[str, ...]] = {
     "Graph sets": ("lmicons.model.graphs", "lmicons.model.graphinput"),
-    "The questions": ("lmicons.search.certify", "lmicons.search.maxh", "lmicons.counterexamples.falsify"),
+    "The questions": ("lmicons.search.certify", "lmicons.search.maxh",
+                      "lmicons.counterexamples.falsify"),
     "Results": ("lmicons.results", "lmicons.verdicts", "lmicons.searchresults"),
     "Proof files and exact checks": (
         "lmicons.proofs.registry", "lmicons.proofs.quadratic", "lmicons.proofs.polynomial",
         "lmicons.proofs.counterexample", "lmicons.proofs.verify", "lmicons.counterexamples.cycles",
     ),
     "The nonlinear protocol": ("lmicons.model.sector", "lmicons.proofs.sector"),
-    "Simulation and figures": ("lmicons.simulation.simulate", "lmicons.simulation.trajectory", "lmicons.simulation.schedule",
+    "Communication delays": ("lmicons.model.delay", "lmicons.search.delay", "lmicons.delayresults",
+                             "lmicons.proofs.delay", "lmicons.proofs.delay_root"),
+    "Simulation and figures": ("lmicons.simulation.simulate", "lmicons.simulation.trajectory",
+                               "lmicons.simulation.schedule",
                                "lmicons.simulation.plot"),
     "The paper's bounds": ("lmicons.model.bounds",),
     "Run a study on Dask": ("lmicons.studies.sweep", "lmicons.studies.table"),

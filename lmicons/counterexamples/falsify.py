@@ -39,6 +39,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -46,11 +47,15 @@ from threadpoolctl import threadpool_limits
 
 from ..errors import ArgumentError
 from ..model.graphs import GraphSet
+from ..model.network import mixed_delay_problem, with_model
 from ..model.sector import as_sector
+from ..model.subspace import BALL_ENCLOSURE_MAX_DIM
 from ..proofs.counterexample import Counterexample
 from ..proofs.exact import to_level
 from ..results import FalsifyResult, Verdict
 from ..search.protocol import at_gain_falsify
+from ..solvers.work import ambient_time_limit
+from ..stages import stage
 from .bestcycle import _letters, _modes, _norm_matrix, default_taus
 from .cycles import check_cycle, cycle_str
 from .hfals import FalsifiedH, smallest_falsified_h
@@ -329,6 +334,7 @@ def _grow(mats: list[np.ndarray], max_length: int, target: float, norm_P: np.nda
         time_limited=time_limited)
 
 
+@ambient_time_limit
 def find_counterexample(
     gs: GraphSet,
     h: object,
@@ -344,6 +350,8 @@ def find_counterexample(
     sector: object = None,
     time_limit: float | None = None,
     dwell: object = None,
+    agent: object = None,
+    delay: object = None,
 ) -> FalsifyResult:
     """Search for a switching cycle that does not converge at ``h``, and check it.
 
@@ -392,6 +400,14 @@ def find_counterexample(
         Seconds: the same as ``deadline = now + time_limit``. Default None: only the work
         budgets end the search, and the answer is the same on any machine and under any
         load.
+    agent : Agent, str or mapping, optional
+        The agents' dynamics (:class:`lmicons.Agent`, a preset such as
+        ``"double-integrator:kp=1,kv=2"``, or the file layout): the question is answered for
+        the reduced family of those agents (:func:`lmicons.model.network.with_model`).
+        Default: the graph set's own agent, the single integrator when it has none.
+        Sampled-data (``"zoh"``) agents: DT steps only (their model has no CT mode).
+    delay : Delay, str or mapping, optional
+        A DT delay (``"d=2"``): cycles of the lifted DT maps (DT steps only).
 
     Returns
     -------
@@ -424,6 +440,12 @@ def find_counterexample(
     :func:`lmicons.counterexamples.cycles.check_cycle`; the first that passes is the counterexample.
     A cycle is a proof for its own ``h`` only: consensus may hold at smaller ``h``.
     """
+    gs = with_model(gs, agent, h=to_level(h, "h"), sector=sector, dwell=dwell, delay=delay)
+    mixed = mixed_delay_problem(gs)
+    if mixed:
+        raise ArgumentError(mixed)
+    if gs.pointwise:
+        modes = "DT"                     # sampled data, DT delays: no CT mode
     if dwell is not None:
         from .dwell import find_counterexample_dwell  # noqa: PLC0415 - no cycle
 
@@ -466,6 +488,27 @@ def find_counterexample(
         to_level(t, f"taus[{i}]") for i, t in enumerate(taus))
     if modes_n == "CT" and not tq:
         raise ArgumentError("modes='CT' needs at least one tau")
+    if gs.dim > BALL_ENCLOSURE_MAX_DIM:
+        # no cycle could be checked rigorously at this size: no search (its products alone
+        # cost O(k^3) each)
+        return FalsifyResult(
+            Verdict.INCONCLUSIVE, f"no switching-cycle search at dimension {gs.dim}: no "
+            f"rigorous check of a cycle is made above {BALL_ENCLOSURE_MAX_DIM} (the size gate "
+            "of the eigenvalue enclosures)", graph_set=gs.name, h=float(hq), h_exact=hq,
+            max_length=int(max_length), taus=tq, modes=modes_n, norm="none (no search)",
+            products=0, checks=0, searched_length=0, budget_hit=False, exhaustive=False,
+            growth_lower=0.0, growth_upper=None, best_cycle=(),
+            seconds=time.perf_counter() - t0, time_limited=False)
+    with stage(f"switching-cycle search at h = {float(hq):.6g}"):
+        return _search(gs, hq, tq, modes_n, max_length=max_length, max_products=max_products,
+                       max_level=max_level, max_checks=max_checks, norm=norm,
+                       deadline=deadline, t0=t0)
+
+
+def _search(gs: GraphSet, hq: Fraction, tq: tuple, modes_n: str, *, max_length: int,
+            max_products: int, max_level: int, max_checks: int, norm: Any,
+            deadline: float | None, t0: float) -> FalsifyResult:
+    """The body of :func:`find_counterexample` (arguments checked)."""
     steps, mats = _letters(gs, hq, tq, modes_n)
     # letters that overflow floating point (huge h or tau) cannot enter the float search:
     # a DT one is checked on its own right away, a CT one (numerically the projection onto
@@ -517,7 +560,8 @@ def find_counterexample(
                                       max_products=int(max_products), deadline=deadline)
     seconds = time.perf_counter() - t0
     common: dict[str, Any] = dict(
-        graph_set=gs.name, h=float(hq), h_exact=hq, max_length=int(max_length), taus=tq,
+        graph_set=gs.name, model=gs.model, h=float(hq), h_exact=hq,
+        max_length=int(max_length), taus=tq,
         modes=modes_n, norm=norm_name,
         products=0 if search is None else search.products,
         checks=len(checks),

@@ -13,6 +13,7 @@ weights are what certificates prove things about.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import warnings
 from collections.abc import Mapping, Sequence
@@ -26,7 +27,9 @@ import networkx as nx  # noqa: F401 - from_networkx takes networkx graphs
 import numpy as np
 
 from ..errors import DimensionError, GraphSetError, LmiconsWarning
-from .agent import Agent, as_agent
+from .agent import Agent
+from .delay import Delay
+from .graphformats import GRAPH_SUFFIXES, read_graph_source
 from .graphinput import (
     _items,
     _rows,
@@ -34,15 +37,17 @@ from .graphinput import (
     example_names,
     example_path,
     graph_set_fields,
+    naming,
     read_graph_file,
 )
-from .spanning import SpanningTreeReport, spanning_tree_report
+from .modelviews import ModelViews
+from .spanning import ZERO, SpanningTreeReport, spanning_tree_report
 
 __all__ = ["GraphSet", "SpanningTreeReport", "example_names", "example_path"]
 
 
 @dataclass(frozen=True)
-class GraphSet:
+class GraphSet(ModelViews):
     """A finite family of weighted digraphs on the same agents (the switching topologies).
 
     Build one with :meth:`from_adjacency`, :meth:`from_networkx`, :meth:`load` (JSON/YAML in
@@ -82,6 +87,8 @@ class GraphSet:
     directed: bool = True
     description: str = field(default="", compare=False)
     agent: Agent | None = None
+    delay: Delay | None = None
+    bound_h: Fraction | None = None
     _cache: dict[str, Any] = field(default_factory=dict, init=False, repr=False,
                                    compare=False, hash=False)
 
@@ -105,7 +112,8 @@ class GraphSet:
                 if A[i][i] != 0:
                     raise GraphSetError(f"graph {gname!r}: diagonal entry ({i + 1}, {i + 1}) "
                                         "must be 0 (use from_adjacency, which drops it)")
-                for j in range(n):
+                # the shared zero (from_adjacency's) needs no check: skipped by identity
+                for j in [j for j, w in enumerate(A[i]) if w is not ZERO]:
                     w = A[i][j]
                     if not isinstance(w, Fraction):
                         raise GraphSetError(f"graph {gname!r}: entry ({i + 1}, {j + 1}) "
@@ -113,8 +121,7 @@ class GraphSet:
                     if w < 0:
                         raise GraphSetError(f"graph {gname!r}: entry ({i + 1}, {j + 1}) is "
                                             f"{float(w):g}: weights must be >= 0")
-            if not self.directed and any(A[i][j] != A[j][i]
-                                         for i in range(n) for j in range(i)):
+            if not self.directed and not _symmetric(A):
                 i, j = next((i, j) for i in range(n) for j in range(i) if A[i][j] != A[j][i])
                 raise GraphSetError(
                     f"graph {gname!r} is declared undirected but entry ({i + 1}, {j + 1}) = "
@@ -128,6 +135,7 @@ class GraphSet:
                                     f"{type(self.agent).__name__}")
             if self.agent.is_single_integrator:
                 object.__setattr__(self, "agent", None)   # the paper's model, bit for bit
+        self._check_model()
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -214,10 +222,16 @@ class GraphSet:
             for i, row in enumerate(rows):
                 out = []
                 for j, v in enumerate(row):
+                    if v is ZERO or (v.__class__ in _PLAIN and v == 0) or (
+                            v.__class__ is str and v in _ZERO_TEXT):
+                        out.append(ZERO)      # the common case of a sparse graph: no checks
+                        continue
                     where = (f"graph {gname!r}: entry ({i + 1}, {j + 1}) "
                              f"(agent {nodes[i]!r} listening to agent {nodes[j]!r})")
                     w = _weight(v, where)
-                    if i == j and w != 0:
+                    if w == 0:
+                        w = ZERO
+                    elif i == j:
                         warnings.warn(
                             f"graph {gname!r}: diagonal entry ({i + 1}, {i + 1}) = {float(w):g} "
                             "ignored (self-loops cancel in the Laplacian)",
@@ -226,7 +240,7 @@ class GraphSet:
                     out.append(w)
                 A.append(tuple(out))
             exact.append(tuple(A))
-        symmetric = all(A[i][j] == A[j][i] for A in exact for i in range(n0) for j in range(i))
+        symmetric = all(_symmetric(A) for A in exact)
         if directed is None:
             directed = not symmetric
         return cls(tuple(exact), tuple(names), tuple(nodes), name=name, directed=bool(directed),
@@ -355,24 +369,30 @@ class GraphSet:
         >>> gs.adjacency[0][2][1]      # c listens to b with weight 1/2
         Fraction(1, 2)
         """
-        arrays, names, directed, nodes, name, description = graph_set_fields(data, source)
-        gs = cls.from_adjacency(arrays, names=names, directed=directed, nodes=nodes,
-                                name=name, description=description)
-        if isinstance(data, Mapping) and data.get("agent") is not None:
-            gs = gs.with_agent(as_agent(data["agent"], source=f"{source}: agent"))
+        # every error names the source (a file): the graph and entry follow
+        with naming(source) if source != "graph set" else contextlib.nullcontext():
+            arrays, names, directed, nodes, name, description = graph_set_fields(data, source)
+            gs = cls.from_adjacency(arrays, names=names, directed=directed, nodes=nodes,
+                                    name=name, description=description)
+        if isinstance(data, Mapping):
+            gs = gs.with_model_data(data, source)
         return gs
 
     @classmethod
     def load(cls, path: str | Path) -> GraphSet:
-        """Read a graph set from a JSON or YAML file (docs/DESIGN.md section 8).
+        """Read a graph set from a file, by its suffix: JSON or YAML (docs/DESIGN.md section
+        8), a CSV edge list, GraphML or a MATLAB ``.mat`` file
+        (:mod:`lmicons.model.graphformats`).
 
         Numbers in the file are read exactly: ``0.1`` is 1/10; strings like ``"1/3"`` are
-        accepted as weights.
+        accepted as weights. Every error names the file (and the graph and entry).
 
         Parameters
         ----------
         path : str or Path
-            ``*.json``, ``*.yaml`` or ``*.yml``.
+            ``*.json``, ``*.yaml`` or ``*.yml``; ``*.csv`` (``source,target[,weight]
+            [,graph]``: an edge ``u -> v`` means ``v`` listens to ``u``), ``*.graphml`` (each
+            ``<graph>`` one graph), ``*.mat`` (an ``n x n x m`` array or ``n x n`` arrays).
 
         Returns
         -------
@@ -392,11 +412,13 @@ class GraphSet:
         ('a', 'b', 'c')
         """
         path = Path(path)
+        if path.suffix.lower() in GRAPH_SUFFIXES:
+            with naming(str(path)):
+                return cls.from_adjacency(**read_graph_source(path))
         data = read_graph_file(path)
         gs = cls.from_dict(data, source=str(path))
         if "name" not in (data or {}):
-            gs = cls(gs.adjacency, gs.graph_names, gs.nodes, name=path.stem,
-                     directed=gs.directed, description=gs.description, agent=gs.agent)
+            gs = dataclasses.replace(gs, name=path.stem)
         return gs
 
     @classmethod
@@ -435,84 +457,34 @@ class GraphSet:
         """Number of graphs."""
         return len(self.adjacency)
 
-    @property
-    def p(self) -> int:
-        """States per agent (1 for the single integrator)."""
-        return 1 if self.agent is None else self.agent.p
-
-    @property
-    def dim(self) -> int:
-        """Dimension ``N = (n - 1) p`` of the disagreement subspace (the reduced family)."""
-        return (len(self.nodes) - 1) * self.p
-
-    @property
-    def model(self) -> str:
-        """The agents' model in words (``"single integrator"`` when there is no agent)."""
-        return "single integrator" if self.agent is None else str(self.agent)
-
-    @property
-    def pointwise(self) -> bool:
-        """True when the DT maps depend on ``h`` other than as ``I - h F`` (a ``"zoh"``
-        agent): then a certificate at ``h`` claims that ``h`` alone, and the family must be
-        bound to its ``h`` (:meth:`at`) before it is searched."""
-        return self.agent is not None and self.agent.discretization == "zoh"
-
-    @property
-    def bound_h(self) -> Fraction | None:
-        """The sampling period a pointwise family is bound to (None: not bound, or not
-        pointwise)."""
-        return None if self.agent is None else self.agent.h
-
-    def at(self, h: Any) -> GraphSet:
-        """The network at the sampling period ``h``: a ``"zoh"`` agent bound to ``h`` (its
-        reduced family is the ZOH maps at that ``h``, written ``I - h G(h)``); otherwise the
-        set itself.
-
-        Examples
-        --------
-        >>> from lmicons import Agent
-        >>> gs = GraphSet.example("path-3")
-        >>> gs.at("0.5") is gs
-        True
-        >>> zoh = gs.with_agent(Agent.double_integrator(discretization="zoh")).at("0.5")
-        >>> zoh.pointwise, zoh.bound_h
-        (True, Fraction(1, 2))
-        """
-        if not self.pointwise:
-            return self
-        ag = self.agent.at(h)
-        return self if ag == self.agent else dataclasses.replace(self, agent=ag)
-
-    def with_agent(self, agent: Any) -> GraphSet:
-        """The same graphs with the agents' model ``agent`` (an :class:`lmicons.Agent`, a
-        preset string, a mapping, or None for the single integrator).
-
-        Examples
-        --------
-        >>> from lmicons import Agent
-        >>> gs = GraphSet.example("path-3").with_agent(Agent.double_integrator(1, 2))
-        >>> gs.p, gs.dim, gs.model
-        (2, 4, 'double integrator (kp=1, kv=2), euler')
-        >>> gs.with_agent(None).agent is None
-        True
-        """
-        ag = as_agent(agent)
-        if ag == self.agent:
-            return self
-        return dataclasses.replace(self, agent=ag)
-
     @cached_property
     def undirected(self) -> bool:
         """True when every adjacency matrix is symmetric (the paper's Theorems 1 and 3)."""
-        return all(A[i][j] == A[j][i] for A in self.adjacency
-                   for i in range(self.n) for j in range(i))
+        return all(_symmetric(A) for A in self.adjacency)
+
+    @cached_property
+    def edge_lists(self) -> tuple[tuple[tuple[int, int, Fraction], ...], ...]:
+        """Per graph, its nonzero weights ``(i, j, a_ij)`` row by row (agent ``i`` listens to
+        agent ``j``): what sparse computations (the stochastic bound, reduced matrices, the
+        float arrays) iterate over instead of all ``n^2`` entries.
+
+        Examples
+        --------
+        >>> GraphSet.example("path-3").edge_lists[0][:2]
+        ((0, 1, Fraction(1, 1)), (1, 0, Fraction(1, 1)))
+        """
+        return tuple(tuple((i, j, w) for i, row in enumerate(A)
+                           for j, w in enumerate(row) if w is not ZERO and w != 0)
+                     for A in self.adjacency)
 
     @cached_property
     def adjacency_arrays(self) -> tuple[np.ndarray, ...]:
         """Float adjacency matrices (read-only numpy arrays)."""
         out = []
-        for A in self.adjacency:
-            a = np.array([[float(w) for w in row] for row in A], dtype=float)
+        for edges in self.edge_lists:
+            a = np.zeros((self.n, self.n))
+            for i, j, w in edges:
+                a[i, j] = float(w)
             a.setflags(write=False)
             out.append(a)
         return tuple(out)
@@ -532,12 +504,15 @@ class GraphSet:
         """Exact Laplacians as nested tuples of Fractions."""
         out = []
         n = self.n
-        for A in self.adjacency:
-            rows = []
+        for edges in self.edge_lists:
+            rows = [[ZERO] * n for _ in range(n)]
+            deg = [ZERO] * n
+            for i, j, w in edges:
+                rows[i][j] = -w
+                deg[i] += w
             for i in range(n):
-                d = sum(A[i], Fraction(0))
-                rows.append(tuple((d if i == j else Fraction(0)) - A[i][j] for j in range(n)))
-            out.append(tuple(rows))
+                rows[i][i] = deg[i]
+            out.append(tuple(tuple(r) for r in rows))
         return tuple(out)
 
     @cached_property
@@ -593,12 +568,30 @@ class GraphSet:
         out["nodes"] = list(self.nodes)
         out["graphs"] = {g: {"adjacency": [[s(w) for w in row] for row in A]}
                          for g, A in zip(self.graph_names, self.adjacency, strict=True)}
-        if self.agent is not None:
-            out["agent"] = self.agent.to_dict()
+        out.update(self.model_dict())
         return out
 
     def __str__(self) -> str:
         kind = "undirected" if self.undirected else "directed"
         out = (f"GraphSet {self.name!r}: {self.m} {kind} graph(s) "
                f"({', '.join(self.graph_names)}) on {self.n} agents")
-        return out if self.agent is None else out + f" ({self.agent})"
+        return out if self.model == "single integrator" else out + f" ({self.model})"
+
+
+
+#: the plain number types whose zero from_adjacency turns into :data:`ZERO` without checks
+_PLAIN = (int, float, Fraction, np.float64, np.int64)
+#: zeros as files write them (to_dict writes "0")
+_ZERO_TEXT = frozenset({"0", "0.0", "0/1"})
+
+
+def _symmetric(A: tuple[tuple[Fraction, ...], ...]) -> bool:
+    """Whether ``A[i][j] == A[j][i]`` everywhere (shared zeros compare by identity)."""
+    n = len(A)
+    for i in range(n):
+        row = A[i]
+        for j in range(i):
+            a, b = row[j], A[j][i]
+            if a is not b and a != b:
+                return False
+    return True

@@ -7,7 +7,8 @@ A polytope certificate (:mod:`lmicons.proofs.polytope`, real;
 reduced generator of :func:`lmicons.model.subspace.rational_reduced`). :func:`verify_absco`
 proves, all over the rationals and with no solver:
 
-* ``h > 0`` and ``0 <= lambda < 1``;
+* ``h > 0`` and ``0 <= lambda < 1``; for a pointwise family (sampled-data agents, DT delays:
+  :mod:`lmicons.proofs.scope`) ``h`` is the family's own, and its maps are exact;
 * the vertices span ``F^N`` over ``F`` (exact rank ``N``; for ``Q[i]`` the rank of the real
   ``2N x 2M`` matrix ``[[Re V, -Im V], [Im V, Re V]]`` is ``2N``): then every real vector is
   a combination of them and the gauge of ``absco(V)`` is a norm on ``R^N``;
@@ -33,6 +34,7 @@ import flint
 from ..model.graphs import GraphSet
 from ..model.subspace import rational_reduced
 from .exact import fraction_str, identity
+from .scope import exact_problem, level_problem
 from .verify import CheckResult, LMICheck
 
 __all__ = ["Gauss", "gauss_str", "modulus_upper", "verify_absco"]
@@ -157,6 +159,9 @@ def verify_absco(
 
     if h <= 0:
         return bad(f"h = {fraction_str(h)} is not > 0")
+    lev = level_problem(gs, h) or exact_problem(gs, "polytope")
+    if lev:        # a pointwise family at another h, or maps known only in ball arithmetic
+        return bad(lev)
     if not 0 <= lam < 1:
         return bad(f"lambda = {fraction_str(lam)} is not in [0, 1): the polytope norm would "
                    "not prove contraction")

@@ -43,11 +43,13 @@ import numpy as np
 
 from ..errors import CertificateError, GraphSetError
 from ..model.graphs import GraphSet
-from ..model.subspace import rational_reduced, rational_to_orth
+from ..model.subspace import ball_dt_maps, rational_reduced, rational_to_orth
 from .exact import fmpq_matrix, fraction_str, identity, is_positive_definite
+from .exact_linalg import ball_positive_definite
 from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings, rational_matrix
 from .pcgraph import LabelledGraph, de_bruijn, de_bruijn_error, path_completeness
 from .quadratic import Certificate, RatedProof
+from .scope import extension_words, interval_words
 from .verify import CheckResult, LMICheck, level_error
 
 __all__ = ["PATHCOMPLETE_FORMAT", "LabelledGraph", "PathCompleteCertificate", "de_bruijn",
@@ -136,6 +138,15 @@ def verify_edges(pieces: Sequence[flint.fmpq_mat],
             return bad(f"edge {ename}: its map is {A.nrows()} x {A.ncols()}, expected "
                        f"{k} x {k}", checks)
         key = (v, id(A))
+        if isinstance(A, flint.arb_mat):
+            # a map known as a ball (sampled data with a non-nilpotent A): every map in the
+            # ball satisfies the edge when the ball matrix is positive definite
+            with flint.ctx.workprec(192):
+                if key not in cache:
+                    cache[key] = A.transpose() * flint.arb_mat(pieces[v]) * A
+                ok, how = ball_positive_definite(flint.arb_mat(kq * pieces[u]) - cache[key])
+            checks.append(LMICheck(f"edge {ename}", ok, how))
+            continue
         if key not in cache:
             cache[key] = A.transpose() * pieces[v] * A
         X = kq * pieces[u] - cache[key] if kq != 1 else pieces[u] - cache[key]
@@ -149,8 +160,11 @@ def verify_edges(pieces: Sequence[flint.fmpq_mat],
                 if c.name.startswith("P[") else
                 c.name + ": kappa P_u - A^T P_v A is not positive definite")
         return bad(f"{what} ({c.method}){more}", checks)
+    balls = any(c.method.startswith("ball") for c in checks)
+    where = ("over the rationals" if not balls else
+             "(the pieces over the rationals, the edges of enclosed maps in ball arithmetic)")
     return CheckResult(True, f"all {len(checks)} matrix inequalities ({len(pieces)} pieces, "
-                             f"{len(edges)} edges) proved positive definite over the rationals",
+                             f"{len(edges)} edges) proved positive definite {where}",
                        tuple(checks), time.perf_counter() - t0)
 
 
@@ -203,7 +217,7 @@ def verify_path_complete(gs: GraphSet, h: Fraction, kappa: Fraction, graph: Labe
     def bad(reason: str) -> CheckResult:
         return CheckResult(False, reason, (), time.perf_counter() - t0)
 
-    lev = level_error(h, Fraction(0), kappa)
+    lev = level_error(h, Fraction(0), kappa, gs)
     if lev:
         return bad(lev)
     names = list(gs.graph_names)
@@ -224,7 +238,10 @@ def verify_path_complete(gs: GraphSet, h: Fraction, kappa: Fraction, graph: Labe
                        f"{k} x {k} for {gs.n} agents")
         mats.append(Pm)
     eye, hq = identity(k), _q(h)
-    maps = {s: eye - hq * Lr for s, Lr in zip(names, rational_reduced(gs), strict=True)}
+    if gs.enclosed:           # ball maps: sampled data with a non-nilpotent A
+        maps = dict(zip(names, ball_dt_maps(gs, h), strict=True))
+    else:
+        maps = {s: eye - hq * Lr for s, Lr in zip(names, rational_reduced(gs), strict=True)}
     edges = [(u, v, maps[s], graph.edge_name((u, v, s))) for u, v, s in graph.edges]
     res = verify_edges(mats, edges, kappa, [graph.node_name(u) for u in range(len(mats))])
     if not res.valid:
@@ -289,12 +306,12 @@ class PathCompleteCertificate(JSONFile, RatedProof):
         g = self.graph
         shape = (f"the De Bruijn graph of order {g.order}" if g.order is not None
                  else "a path-complete graph")
-        base = (self._consensus_at_h() + f" and at every h' in (0, {fraction_str(self.h)}], "
+        gs = self.graph_set
+        base = (self._consensus_at_h() + interval_words(gs, self.h) + ", "
                 f"proved by a path-complete graph Lyapunov function with {len(g.nodes)} "
                 f"quadratic piece(s) on {shape} ({len(g.edges)} edges): the DT maps at h have "
                 "joint spectral radius < 1 (Ahmadi-Jungers-Parrilo-Roozbehani 2014, Thm 2.4), "
-                "and the extremal-norm argument of proofs/README.md covers every h' <= h and "
-                "the CT flows")
+                f"and {extension_words(gs)}")
         if self.kappa == 1:
             return base + "."
         return (base + f"; at h = {fraction_str(self.h)}, along every product of t DT steps "
@@ -310,7 +327,7 @@ class PathCompleteCertificate(JSONFile, RatedProof):
     def pieces_orthonormal(self) -> np.ndarray:
         """The pieces in the orthonormal (Helmert) basis, stacked ``(nodes, n-1, n-1)``."""
         return np.stack([rational_to_orth(np.array([[float(v) for v in r] for r in P]),
-                                         self.graph_set.p)
+                                         self.graph_set)
                          for P in self.pieces])
 
     def lmis(self) -> list[str]:

@@ -39,6 +39,7 @@ from .absco import verify_absco
 from .exact import fraction_str
 from .jsonio import VERSION, JSONFile, exact_rational, matrix_strings
 from .quadratic import alpha_lower_bound
+from .scope import extension_words, modes_words, system_words
 from .verify import CheckResult
 
 __all__ = ["POLYTOPE_FORMAT", "PolytopeCertificate", "PolytopeRates", "verify_polytope"]
@@ -132,12 +133,16 @@ class PolytopeRates:
     (Fraction(1, 1), Fraction(1, 4), 0.693147181)
     """
 
+    graph_set: GraphSet
     h: Fraction
     lam: Fraction
 
     @property
     def rho_c(self) -> Fraction:
-        """The CT rate ``(1 - lambda) / h`` (|y| ~ exp(-rho_c t) along every CT flow)."""
+        """The CT rate ``(1 - lambda) / h`` (|y| ~ exp(-rho_c t) along every CT flow); 0 for
+        a pointwise family (sampled data, DT delays: DT-only switching at ``h``, no CT mode)."""
+        if getattr(self.graph_set, "pointwise", False):
+            return Fraction(0)
         return (1 - Fraction(self.lam)) / Fraction(self.h)
 
     @property
@@ -204,14 +209,17 @@ class PolytopeCertificate(PolytopeRates, JSONFile):
         """The statement this certificate proves, in words."""
         gs = self.graph_set
         h = fraction_str(self.h)
-        return (f"The switched system on graph set {gs.name!r} ({gs.m} graph(s), {gs.n} agents) "
-                f"reaches consensus under arbitrary switching between the CT modes "
-                f"dx/dt = -L_s x and the DT modes x+ = (I - h' L_s) x at every h' in (0, {h}]: "
+        where = (f"at h = {h}" if gs.pointwise else f"at every h' in (0, {h}]")
+        modes = modes_words(gs, "h'")
+        also = (f" ({extension_words(gs)})." if gs.pointwise else
+                ", and the convex norm also contracts every DT map at h' <= h and every CT "
+                f"flow, at the rate (1 - lambda)/h = {float(self.rho_c):.10g} "
+                "(proofs/README.md).")
+        return (f"{system_words(gs)} reaches consensus under arbitrary switching between "
+                f"{modes} {where}: "
                 f"every DT map at h = {h} has norm <= lambda = {fraction_str(self.lam)} < 1 in "
                 f"the polytope norm of the {self.n_vertices} vertices below, so the DT family's "
-                f"joint spectral radius is <= lambda, and the convex norm also contracts every "
-                f"DT map at h' <= h and every CT flow, at the rate (1 - lambda)/h = "
-                f"{float(self.rho_c):.10g} (proofs/README.md).")
+                f"joint spectral radius is <= lambda" + also)
 
     def check(self) -> CheckResult:
         """Re-prove the certificate exactly (no solver): :func:`verify_polytope`."""

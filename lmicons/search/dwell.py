@@ -40,6 +40,7 @@ from ..errors import ArgumentError
 from ..model.bounds import analytic_bounds
 from ..model.dwell import Dwell, as_dwell, dwell_graph, variants_for
 from ..model.graphs import GraphSet
+from ..model.network import with_model
 from ..model.subspace import orth_to_rational, orthonormal_reduced
 from ..proofs.dwell import DwellCertificate, from_cqlf, from_path_complete, proves_dwell
 from ..proofs.exact import (
@@ -59,7 +60,7 @@ from ..solvers.work import pinned
 from .candidates import Candidate
 from .dwellinterval import MAX_COVER, cover_below, extend_interval
 from .engine import Engine, Family, check_budget, check_rtol
-from .quadratic import max_h_cqlf
+from .quadratic import cqlf_gate, max_h_cqlf
 
 __all__ = ["DwellHFamily", "arbitrary_certificate", "max_h_dwell", "with_falsification"]
 
@@ -103,7 +104,7 @@ class DwellHFamily(Family):
     def rational(self, cand: Candidate) -> Any:
         if cand.exact is not None:
             return [[list(r) for r in Pu] for Pu in cand.exact]
-        return [dyadic_symmetric_matrix(orth_to_rational(Pu, self.gs.p), bits=52)
+        return [dyadic_symmetric_matrix(orth_to_rational(Pu, self.gs), bits=52)
                 for Pu in cand.P]
 
     def verify(self, gs, h, rho, kappa, exact) -> CheckResult:
@@ -264,6 +265,7 @@ def max_h_dwell(gs: GraphSet, dwell: Any, *, rtol: float = 1e-6, max_solves: int
     >>> r.h_lo > 0.8068, r.h_cover == r.h_lo, r.certificate.check().valid
     (True, True, True)
     """
+    with_model(gs, dwell=True)      # pointwise families: not covered
     t0 = time.perf_counter()
     d = as_dwell(dwell)
     rtol = check_rtol(rtol)
@@ -285,6 +287,12 @@ def max_h_dwell(gs: GraphSet, dwell: Any, *, rtol: float = 1e-6, max_solves: int
                                None, None, None, (), None, 0, 0, 0, (),
                                f"no h > 0 works: {nod}", rtol, time.perf_counter() - t0,
                                gs.name)
+    gate = cqlf_gate(gs)
+    if gate is not None:      # the dwell certificates are quadratic pieces: the same gate
+        return DwellMaxHResult(Verdict.INCONCLUSIVE, d, 0.0, 0.0, 0.0, b.h_nec, "h_nec", None,
+                               b.h_nec, None, None, None, (), None, 0, 0, 0, (),
+                               f"no dwell certificate: {gate}", rtol,
+                               time.perf_counter() - t0, gs.name)
     nec_up = h_nec_upper(gs, b.h_nec_graph)
     solves = 0
     notes = []

@@ -27,34 +27,31 @@ rounded rational certificate exactly.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import replace
-from fractions import Fraction
 from typing import Any
 
-from ..counterexamples.cycles import check_cycle, cycle_str
 from ..counterexamples.disproof import ct_mode_disproof
-from ..counterexamples.falsify import smallest_falsified_h
 from ..errors import ArgumentError
 from ..model.bounds import analytic_bounds
 from ..model.graphs import GraphSet
-from ..model.sector import Sector, as_sector, linear_text
-from ..proofs.counterexample import Counterexample
-from ..proofs.exact import decimal_str, float_above
+from ..model.network import with_model
+from ..model.sector import as_sector
 from ..proofs.stochastic import stochastic_certificate
 from ..results import MaxHResult, SearchStep, Verdict
 from ..solvers.polylmi import FORMS
-from ..solvers.work import Deadline, pinned
+from ..solvers.work import Deadline, ambient_time_limit, pinned
+from ..stages import stage
 from .candidates import Candidate, cheap_candidates, own_h, own_rates
 from .dualproof import dual_h_bound, prove_no_cqlf
 from .engine import check_budget, check_rtol
 from .ladder import climb_max_h, plan_ladder
 from .polynomial import degree_plan, sector_degree
-from .protocol import at_gain_max_h, wrap_counterexample
+from .protocol import at_gain_max_h
 from .quadratic import max_h_cqlf
 from .sector import max_h_sprocedure
+from .upper import with_falsification as _with_falsification
 
 __all__ = ["max_certified_h", "own_h", "own_rates", "cheap_candidates", "Candidate",
            "dual_h_bound", "prove_no_cqlf"]
@@ -63,6 +60,7 @@ Progress = Callable[[SearchStep], None]
 
 
 @pinned
+@ambient_time_limit
 def max_certified_h(
     gs: GraphSet,
     *,
@@ -79,6 +77,8 @@ def max_certified_h(
     method: str = "auto",
     order: int | None = None,
     dwell: object = None,
+    agent: object = None,
+    delay: object = None,
 ) -> MaxHResult:
     """The largest sampling period with an exact certificate, bracketed.
 
@@ -147,6 +147,18 @@ def max_certified_h(
         Default None: every budget counts work (solves, iterations, cycles examined), so the
         same input gives the same result on every machine and under any load. Not used by a
         proper sector's S-procedure search or by ``dwell=`` (their budgets count solves).
+    agent : Agent, str or mapping, optional
+        The agents' dynamics (:class:`lmicons.Agent`, a preset such as
+        ``"double-integrator:kp=1,kv=2"``, or the file layout): the question is answered for
+        the reduced family of those agents (:func:`lmicons.model.network.with_model`).
+        Default: the graph set's own agent, the single integrator when it has none.
+        Sampled-data (``"zoh"``) agents: :func:`lmicons.search.pointwise.max_h_pointwise`
+        (every claim at its own ``h`` alone, DT-only switching).
+    delay : Delay, str or mapping, optional
+        A DT communication delay (:class:`lmicons.Delay` with ``d`` steps and ``ct`` false,
+        or ``"d=2"``): DT-only switching of the lifted history ``(x(k), ..., x(k - d))``, a
+        pointwise family (each claim at its own ``h``). Mixed CT/DT switching with a delay
+        is not covered (the answer says so; CT delays: :func:`lmicons.max_delay`).
 
     Returns
     -------
@@ -174,6 +186,13 @@ def max_certified_h(
     (O(m n^3) plus the exact check). Directed switching sets need SDPs; each costs about
     2 s at n = 30, m = 3 (Clarabel, 2 cores). See the module docstring for the method.
     """
+    gs = with_model(gs, agent, sector=sector, dwell=dwell, delay=delay)
+    if gs.pointwise or gs.delay is not None:
+        from .pointwise import max_h_pointwise  # noqa: PLC0415 - it calls certify
+
+        return max_h_pointwise(gs, rtol=rtol, progress=progress, falsify=falsify,
+                               degree=degree, method=method, order=order,
+                               time_limit=time_limit)
     if dwell is not None:
         from .dwell import max_h_dwell  # noqa: PLC0415 - no cycle
 
@@ -220,7 +239,8 @@ def max_certified_h(
                             or not bud > 0):
         raise ArgumentError(f"falsify_options['budget'] must be a positive number of seconds "
                             f"or None, got {bud!r}")
-    b = analytic_bounds(gs)
+    with stage("analytic bounds (h_nec)"):
+        b = analytic_bounds(gs)
     steps: list[SearchStep] = []
 
     def finish(r: MaxHResult) -> MaxHResult:
@@ -228,7 +248,8 @@ def max_certified_h(
             fopts = dict(falsify_options or {})
             if deadline.at is not None and "time_limit" not in fopts and "budget" not in fopts:
                 fopts["time_limit"] = deadline.remaining()
-            r = _with_falsification(gs, r, t0, fopts, nec_up, progress)
+            with stage("counterexample search (h_fals)"):
+                r = _with_falsification(gs, r, t0, fopts, nec_up, progress)
         closed = r.certificate is not None and r.gap <= rtol and r.h_hi_basis == "h_nec"
         if climbs and (stochastic is not None or not (max_solves == 0 or closed)):
             # (when the CQLF reaches h_nec there is nothing above it to certify)
@@ -246,19 +267,22 @@ def max_certified_h(
     if nod is not None:
         return MaxHResult(Verdict.DISPROVED, 0.0, 0.0, "none", 0.0, None, None, 0, None, (),
                           f"no h > 0 works: {nod}", rtol, time.perf_counter() - t0,
-                          graph_set=gs.name, disproof=nod)
+                          graph_set=gs.name, model=gs.model, disproof=nod)
     if solver not in ("auto", "clarabel", "first-order"):
         raise ArgumentError(f"solver must be 'auto', 'clarabel' or 'first-order', got {solver!r}")
     # the first rung of every directed search: the stochastic bound, O(m n^2); where it
     # reaches h_nec there is nothing left for an SDP to certify
     stochastic = None
     if climbs and method == "auto" and not gs.undirected:
-        stochastic, _ = stochastic_certificate(gs)
+        with stage("stochastic bound"):
+            stochastic, _ = stochastic_certificate(gs)
     cqlf_solves = max_solves
     if stochastic is not None and float(stochastic.h) >= b.h_nec * (1 - 0.5 * rtol):
         cqlf_solves = 0
-    nec_up, r = max_h_cqlf(gs, rtol=rtol, max_solves=cqlf_solves, solver=solver,
-                           progress=progress, steps=steps, deadline=deadline, bounds=b, t0=t0)
+    with stage("CQLF search"):
+        nec_up, r = max_h_cqlf(gs, rtol=rtol, max_solves=cqlf_solves, solver=solver,
+                               progress=progress, steps=steps, deadline=deadline, bounds=b,
+                               t0=t0)
     return r if r.verdict is Verdict.DISPROVED else finish(r)
 
 
@@ -291,94 +315,3 @@ def _degree_options(degree: int | str, options: Mapping[str, Any] | None) -> dic
     if "form" in out and out["form"] not in FORMS:
         raise ArgumentError(f"degree_options['form'] must be one of {FORMS}, got {out['form']!r}")
     return out
-
-
-# The counterexample search after the CQLF bracket: cycles of up to _FALSIFY_MAX_LENGTH steps;
-# its budgets count work (lmicons.counterexamples.hfals: searches, products per search scaled with
-# n, checks), never seconds, unless falsify_options["time_limit"] (or the deprecated "budget") asks
-# for it.
-_FALSIFY_MAX_LENGTH = 16
-
-
-def _with_falsification(gs: GraphSet, r: MaxHResult, t0: float,
-                        options: dict[str, Any], nec_up: float | Fraction,
-                        progress: Progress | None = None, sector: Sector | None = None
-                        ) -> MaxHResult:
-    """Add ``h_fals`` (a checked counterexample) to a max-h result; ``nec_up`` is the
-    proved upper bound of the linear ``h_nec`` (a single DT mode fails there). ``h_fals`` is
-    the crossing of the best cycle found (:func:`lmicons.smallest_falsified_h`).
-
-    For a sector the counterexample may use the gain ``gamma2`` (``f(z) = gamma2 z`` is in
-    the class): the linear search runs at ``gamma2 h`` and its cycle is translated back
-    (:func:`lmicons.search.protocol.wrap_counterexample`); on an undirected set the closed form is
-    the limit, and one single-mode check at ``nec_up`` settles ``h_fals``."""
-    t1 = time.perf_counter()
-    g = Fraction(1) if sector is None else sector.gamma2
-    top = nec_up
-    if not (math.isfinite(top) and top > 0):
-        return r
-    hi = Fraction(top)
-    lo = g * Fraction(r.certificate.h) if r.certificate is not None else hi * Fraction(1, 10**6)
-    if lo >= hi:
-        lo = hi * (1 - Fraction(1, 10**12))
-    options.setdefault("max_length", _FALSIFY_MAX_LENGTH)
-    if "norm" not in options and r.certificate is not None:
-        options["norm"] = r.certificate.P_orthonormal()
-    fsteps: list[SearchStep] = []
-
-    def report(run: Any, best: Any) -> None:
-        top = float_above(best.h / g) if best is not None else float(hi / g)
-        status = "disproved" if run.beats_lower else "inconclusive"
-        step = SearchStep(len(r.trace) + len(fsteps) + 1, "falsify", float(run.h / g), status,
-                          None, None, r.h_lo, top, run.seconds,
-                          f"[h_fals] {run.products} products, cycles of up to "
-                          f"{run.searched_length} steps; best checked h_fals {top:.10g}")
-        fsteps.append(step)
-        if progress is not None:
-            progress(step)
-
-    if sector is not None and gs.undirected:
-        cex, runs, products, cut, settled = None, (), 0, "", ""
-        for name in gs.graph_names:
-            c = check_cycle(gs, hi, [("DT", name)])
-            if c.valid:
-                cex = Counterexample(gs, hi, (("DT", name),), c)
-                break
-        limited = False
-    else:
-        res = smallest_falsified_h(gs, lo, hi, progress=report, **options)
-        cex, runs, products, limited = res.counterexample, res.runs, res.products, \
-            res.time_limited
-        cut = ("; the time limit cut the counterexample search (the best checked h_fals so "
-               "far is reported; it depends on the machine)" if limited else "")
-        settled = (f"; no cycle of up to {res.settled_length} steps grows faster at h_fals"
-                   if res.settled else "")
-    secs = time.perf_counter() - t1
-    below = "h_nec" if sector is None else "h_nec / gamma2"
-    if cex is None:
-        note = (f"; no counterexample found below {below} ({len(runs)} searches, "
-                f"{products} products examined)") + cut
-        return replace(r, reason=r.reason + note, falsify_searches=len(runs),
-                       trace=r.trace + tuple(fsteps),
-                       falsify_products=products, falsify_seconds=secs,
-                       time_limited=r.time_limited or limited,
-                       seconds=time.perf_counter() - t0)
-    shown = cex if sector is None else wrap_counterexample(cex, sector, g)
-    assert shown is not None
-    h_fals = float_above(shown.h)
-    gap = (h_fals - r.h_lo) / h_fals
-    lo_text = decimal_str(r.certificate.h if r.certificate is not None else r.h_lo, up=False)
-    up_text = decimal_str(shown.h, up=True)
-    if sector is None:
-        what, where = f"the cycle {cycle_str(cex.cycle)}", "the true limit"
-    else:
-        what = f"with f(z) = {linear_text(g)} the cycle {cycle_str(shown.cycle)}"
-        where = "the true limit for the sector"
-    note = (f"; h_fals = {up_text}: {what} does not converge there ({cex.evidence.method}), "
-            f"so {where} lies in [{lo_text}, {up_text}] (relative width {gap:.1e})"
-            ) + settled + cut
-    return replace(r, reason=r.reason + note, h_fals=h_fals, counterexample=shown,
-                   trace=r.trace + tuple(fsteps),
-                   falsify_searches=len(runs), falsify_products=products,
-                   falsify_seconds=secs, seconds=time.perf_counter() - t0,
-                   time_limited=r.time_limited or limited)

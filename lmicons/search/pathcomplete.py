@@ -53,6 +53,7 @@ from ..solvers.pclmi import make_pc_problem, own_h_pieces, own_kappa_pieces, pie
 from ..solvers.work import Deadline
 from .candidates import Candidate
 from .engine import Engine, Family, check_budget, check_rtol, dt_exponent, kappa_up
+from .family import kappa_shown
 
 __all__ = ["PathCompleteHFamily", "PathCompleteKappaFamily", "PathCompleteResult",
            "certify_path_complete", "max_h_path_complete", "min_kappa_path_complete"]
@@ -80,7 +81,7 @@ class _Pieces:
     def rational(self, cand: Candidate) -> Any:
         if cand.exact is not None:
             return [[list(r) for r in Pu] for Pu in cand.exact]
-        return [dyadic_symmetric_matrix(orth_to_rational(Pu, self.gs.p), bits=52)
+        return [dyadic_symmetric_matrix(orth_to_rational(Pu, self.gs), bits=52)
                 for Pu in cand.P]
 
     def verify(self, gs: GraphSet, h: Fraction, rho: Fraction, kappa: Fraction,
@@ -161,8 +162,10 @@ class PathCompleteKappaFamily(_Pieces, Family):
     def level_of(self, h, rho, kappa):
         return dt_exponent(float(kappa))
 
+    decreasing = True
+
     def show(self, theta):
-        return math.exp(-2 * theta) if math.isfinite(theta) else float("nan")
+        return kappa_shown(theta)
 
 
 # ---------------------------------------------------------------------------- results
@@ -252,7 +255,7 @@ def _candidate(cert: PathCompleteCertificate) -> Candidate:
     it (no ``claim_h``: the engine does not re-prove it on entry; a rung that finds nothing
     better returns the lifted certificate itself, checked once)."""
     Ps = np.stack([rational_to_orth(np.array([[float(v) for v in r] for r in P]),
-                                    cert.graph_set.p)
+                                    cert.graph_set)
                    for P in cert.pieces])
     Ps = Ps * (Ps.shape[0] * Ps.shape[1] / float(sum(np.trace(P) for P in Ps)))
     j = cert.method.split(":")[0] if cert.method.startswith("lifted from order") else "lifted"
@@ -260,7 +263,7 @@ def _candidate(cert: PathCompleteCertificate) -> Candidate:
 
 
 def _identity(gs: GraphSet, nodes: int) -> Candidate:
-    I = tuple(tuple(r) for r in identity_rational(gs.n, gs.p))
+    I = tuple(tuple(r) for r in identity_rational(gs))
     return Candidate("P_u = I", np.stack([np.eye(gs.dim)] * nodes), (I,) * nodes)
 
 
