@@ -30,7 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from ..model.subspace import rational_reduced
+from ..errors import ArgumentError
+from ..model.subspace import ball_dt_maps, rational_reduced
 
 __all__ = ["evidence", "is_quadratic"]
 
@@ -47,6 +48,19 @@ def _floats(X: Any) -> np.ndarray:
 
 def _lmin(X: np.ndarray) -> float:
     return float(np.linalg.eigvalsh(0.5 * (X + X.T))[0]) if X.size else float("inf")
+
+
+def _dt_maps(gs: Any, h: Any) -> dict[str, np.ndarray]:
+    """The DT maps at ``h`` in the rational basis, in floats (for a family known only in ball
+    arithmetic, the balls' midpoints)."""
+    try:
+        return {g: np.eye(gs.dim) - float(h) * _floats(F.tolist())
+                for g, F in zip(gs.graph_names, rational_reduced(gs), strict=True)}
+    except ArgumentError:
+        balls = ball_dt_maps(gs, h)
+        return {g: np.array([[float(B[i, j].mid()) for j in range(B.ncols())]
+                             for i in range(B.nrows())])
+                for g, B in zip(gs.graph_names, balls, strict=True)}
 
 
 def evidence(cert: Any) -> dict[str, float]:
@@ -73,10 +87,9 @@ def evidence(cert: Any) -> dict[str, float]:
     if gs is None:
         return {}
     if name == "PathCompleteCertificate":
-        h, kappa = float(cert.h), float(cert.kappa)
+        kappa = float(cert.kappa)
         P = [_floats(p) for p in cert.pieces]
-        A = {g: np.eye(gs.dim) - h * _floats(F.tolist())
-             for g, F in zip(gs.graph_names, rational_reduced(gs), strict=True)}
+        A = _dt_maps(gs, cert.h)
         edges = min((_lmin(kappa * P[u] - A[s].T @ P[v] @ A[s]) for u, v, s in
                      cert.graph.edges), default=float("inf"))
         return {"path-complete: pieces P_u": min(_lmin(p) for p in P),
