@@ -24,7 +24,8 @@ systems"): the network switches arbitrarily between CT modes ``dx/dt = -L_s x`` 
 * ``dwell=Dwell(K, tau)`` on the functions above, :func:`dwell_table`, :func:`min_dwell`,
   :func:`plot_dwell` -
   switching with dwell times: each DT graph held for at least ``K`` steps, each CT graph
-  for at least ``tau`` (:mod:`lmicons.search.dwell`, :mod:`lmicons.search.dwelldecide`);
+  for at least ``tau`` (:mod:`lmicons.search.dwell`, :mod:`lmicons.search.dwelldecide`,
+  :mod:`lmicons.search.dwelltable`);
 * ``agent=Agent(A, B, K)`` on the functions above - agents with dynamics of their own
   (double integrators, general linear agents; Euler or sampled-data DT modes): one reduction
   to the disagreement family, then every question and certificate kind as for single
@@ -75,6 +76,7 @@ from .model.dwell import Dwell
 from .model.families import random_graph_set
 from .model.graphs import GraphSet, example_names
 from .model.sector import Coupling, Sector
+from .proofs.complex_polytope import ComplexPolytopeCertificate
 from .proofs.counterexample import Counterexample
 from .proofs.delay import DelayCertificate
 from .proofs.delay_root import DelayCounterexample
@@ -106,9 +108,9 @@ from .results import (
 )
 from .search.certify import certify
 from .search.delay import certify_delay, max_delay
-from .search.dwelldecide import dwell_table, min_dwell
+from .search.dwelltable import dwell_table, min_dwell
 from .search.invariant_polytope import polytope_certificate
-from .search.maxh import max_certified_h, max_decay_rate
+from .search.maxh import max_certified_h
 from .search.pathcomplete import (
     PathCompleteResult,
     certify_path_complete,
@@ -116,6 +118,7 @@ from .search.pathcomplete import (
     min_kappa_path_complete,
 )
 from .search.polytope import PolytopeSearchResult, max_h_polytope
+from .search.rates import max_decay_rate
 from .simulation.dwellplot import plot_dwell
 from .simulation.plot import plot_simulation
 from .simulation.simulate import Schedule, Segment, SimulationResult, simulate
@@ -160,6 +163,7 @@ __all__ = [
     "PathCompleteResult",
     "PolynomialCertificate",
     "PolytopeCertificate",
+    "ComplexPolytopeCertificate",
     "PolytopeSearchResult",
     "RateCurve",
     "LadderStep",

@@ -28,7 +28,8 @@ from ..proofs.sector import SectorCertificate, SectorCounterexample
 from ..proofs.verify import CheckResult
 from ..search.certify import certify
 from ..search.ladder import METHODS
-from ..search.maxh import max_certified_h, max_decay_rate
+from ..search.maxh import max_certified_h
+from ..search.rates import max_decay_rate
 from ..solvers.work import fatal_interrupts
 from ..stages import recording, stage
 from ..studies.sweep import cli_sweep

@@ -57,7 +57,7 @@ def cmd_max_h_dwell(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def cmd_dwell(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     """``lmicons dwell GRAPHS``: the dwell table, or with ``--h`` the smallest dwell."""
-    from ..search.dwelldecide import dwell_table, min_dwell  # noqa: PLC0415
+    from ..search.dwelltable import dwell_table, min_dwell  # noqa: PLC0415
 
     gs = _graphs(args.graphs)
     ct = not args.dt_only

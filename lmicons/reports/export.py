@@ -28,6 +28,8 @@ Keys (graphs ``s`` and pieces ``u`` counted from 1, in the file's order):
   monomial), ``G_rat_DT_s`` / ``G_orth_DT_s`` (and ``CT``) the conditions' Gram matrices;
 * path-complete and dwell: ``P_rat_u``, ``P_orth_u`` per node; path-complete ``edges``
   (``[u, v, s]``: ``kappa P_u - A_s^T P_v A_s > 0``) and ``kappa``; dwell ``K``, ``tau``;
+* complex polytope: ``V_re_rat``, ``V_im_rat``, ... (real and imaginary parts of the vertices),
+  ``C_s_re``, ``C_s_im`` (the sparse rows as dense matrices), ``lambda``;
 * polytope: ``V_rat``, ``V_orth`` (the vertices as columns), ``C_s`` (``A_s V = V C_s``,
   column sums of ``|C_s|`` at most ``lambda``; basis-free) and ``lambda``;
 * stochastic: ``W_s = I - h L_s`` (``n x n``, row-stochastic);
@@ -60,6 +62,7 @@ from ..model.subspace import (
     rational_reduced,
     rational_to_orth,
 )
+from ..proofs.complex_polytope import ComplexPolytopeCertificate
 from ..proofs.counterexample import Counterexample
 from ..proofs.dwell import DwellCertificate
 from ..proofs.exact import fraction_str
@@ -339,6 +342,25 @@ def certificate_matrices(cert: Any) -> CertificateMatrices:
         for g, C in cert.coefficients:
             c.add(f"C_{index[g]}", _floats(C).T, f"coefficients of graph {g!r}: A_s V = V C_s, "
                   "every column's absolute sum <= lambda (the same in both bases)")
+        c.add("lambda", float(cert.lam), f"lambda = {fraction_str(cert.lam)} < 1")
+    elif isinstance(cert, ComplexPolytopeCertificate):
+        gs = cert.graph_set
+        _network(c, gs, cert.h)
+        M = cert.n_vertices
+        for part, k in (("re", 0), ("im", 1)):
+            V = np.array([[float(z[k]) for z in v] for v in cert.vertices]).T
+            c.both(f"V_{part}", V, basis_matrix(gs) @ V,
+                   f"{'real' if k == 0 else 'imaginary'} parts of the complex vertices (columns)")
+        index = {g: s for s, g in enumerate(gs.graph_names, 1)}
+        for g, rows in cert.coefficients:
+            for part, k in (("re", 0), ("im", 1)):
+                C = np.zeros((M, M))
+                for j, row in enumerate(rows):
+                    for i, z in row:
+                        C[i, j] = float(z[k])
+                c.add(f"C_{index[g]}_{part}", C, f"{'real' if k == 0 else 'imaginary'} parts "
+                      f"of the coefficients of graph {g!r}: A_s V = V C_s over C, every "
+                      "column's sum of moduli <= lambda")
         c.add("lambda", float(cert.lam), f"lambda = {fraction_str(cert.lam)} < 1")
     elif isinstance(cert, StochasticCertificate):
         gs = cert.graph_set

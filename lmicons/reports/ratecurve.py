@@ -22,7 +22,7 @@ from ..errors import ArgumentError
 from ..model.bounds import analytic_bounds
 from ..model.graphs import GraphSet
 from ..proofs.exact import to_level
-from ..search.maxh import max_decay_rate
+from ..search.rates import max_decay_rate
 
 __all__ = ["RatePoint", "RateCurve", "rate_curve", "plot_rate_curve"]
 

@@ -39,6 +39,7 @@ from fractions import Fraction
 from typing import Any
 
 from ..counterexamples.cycles import cycle_str
+from ..errors import ArgumentError
 from ..model.graphs import GraphSet
 from ..proofs.exact import decimal_str, float_above, float_below
 from ..proofs.lift import lifted_size
@@ -56,19 +57,32 @@ from .ladder_plan import (
     PC_MAX_UNKNOWNS,
     POLYTOPE_BUDGET,
     POLYTOPE_MAX_N,
+    REFINE_WORK,
     RUNG_SOLVES,
     Rung,
     certificate_rung,
     kind_of,
     plan_ladder,
+    predicted_work,
+    refine_allowance,
     rung_budget,
 )
 from .polynomial import Level, degree_plan, max_h_at_degree, search_at_degree
 
 __all__ = ["LADDER_TARGET", "MAX_LIFTED", "RUNG_SOLVES", "LADDER_SOLVES", "AUTO_MAX_DEGREE",
            "PC_MAX_ORDER", "PC_MAX_UNKNOWNS", "PC_MAX_EDGE_WORK", "POLYTOPE_MAX_N",
-           "POLYTOPE_BUDGET", "METHODS", "Rung", "plan_ladder", "rung_budget", "climb_max_h",
-           "climb_rates", "kind_of", "certificate_rung"]
+           "POLYTOPE_BUDGET", "METHODS", "REFINE_WORK", "Rung", "plan_ladder", "rung_budget",
+           "predicted_work", "refine_allowance", "climb_max_h", "climb_rates", "kind_of",
+           "certificate_rung"]
+
+# the polytope rung's second build is at half LADDER_TARGET below the crossing: useless once
+# the bracket is narrower than that
+_WIDE_BUILD = LADDER_TARGET / 2
+
+#: the polytope rung's own candidate search: cycles of up to this many steps ...
+CANDIDATE_MAX_LENGTH = 32
+#: ... in at most this many searches (each of the counterexample search's product budget)
+CANDIDATE_SEARCHES = 4
 
 
 @dataclass
@@ -177,8 +191,10 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
     prev = best.h
     sdp_rungs = 0
     ran = 0                                 # rungs run (a method asked for runs at least one)
+    goal = r.rtol                           # the caller's target width of the bracket
+    allowance, spent = refine_allowance(gs), 0.0
     for rung in rungs:
-        if width(best.h) <= (target if auto else rtol) and (ran or method == "auto"):
+        if width(best.h) <= (goal if auto else rtol) and (ran or method == "auto"):
             break
         if (auto and rung.kind != "polytope" and sdp_rungs and r.h_fals is None
                 and best.h - prev <= target * best.h):
@@ -191,20 +207,32 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
             skip = "the time limit is spent"
         if skip is None and rung.kind == "polytope":
             skip = _polytope_skip(cex)
+        budget = (max_solves if not auto else
+                  min(rung_budget(rung, gs, max_solves), ladder_solves - solves))
+        if skip is None and auto and width(best.h) <= target:
+            # below the target: only while the rung's predicted work fits what is left of
+            # the refinement allowance (the stop rule, docs/DESIGN.md)
+            builds = 1 if width(best.h) <= _WIDE_BUILD else 2
+            work = predicted_work(rung, gs, budget, builds)
+            if spent + work > allowance:
+                skip = (f"the bracket is within the target {target:g}, and the rung's "
+                        f"predicted work {work:.3g} exceeds what is left of the refinement "
+                        f"allowance ({allowance - spent:.3g} of {allowance:.3g} units)")
+            else:
+                spent += work
         if skip is not None:
             ladder.append(LadderStep(rung.kind, rung.order, rung.size, None, None, None,
                                      width(best.h), 0, 0.0, f"skipped: {skip}"))
-            if rung.skip is None and rung.kind != "polytope":
+            if rung.skip is None and rung.kind != "polytope" and "allowance" not in skip:
                 break      # the work budget or the time limit is spent: nothing more runs
             continue       # a size gate or an unsuitable cycle: the next kind may still run
         ran += 1
-        budget = (max_solves if not auto else
-                  min(rung_budget(rung, gs, max_solves), ladder_solves - solves))
         with stage(f"ladder: {rung.label}"):
             if rung.kind == "polytope":
                 t1 = time.perf_counter()
-                res = max_h_polytope(gs, cex.cycle, None, rtol=min(rtol, 1e-6),
-                                     **POLYTOPE_BUDGET)
+                cex = _deeper_candidate(gs, cex, best.h, goal, r.certificate)
+                res = max_h_polytope(gs, cex.cycle, None, rtol=min(max(goal, 1e-9), 1e-6),
+                                     above=best.h, **POLYTOPE_BUDGET)
                 lps = sum(getattr(a, "lps", 0) for a in res.attempts)
                 got = None if res.certificate is None else float_below(res.certificate.h)
                 if res.counterexample is not None and res.counterexample.h < cex.h:
@@ -220,9 +248,14 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
                 continue
             prev = best.h
             sdp_rungs += 1
+            # below the target the rung's own search aims at the caller's goal, not the
+            # coarser per-rung tolerance (the SOS and path-complete searches stop within it)
+            rung_rtol = min(rtol, max(goal, 1e-6)) if auto and width(best.h) <= target \
+                else rtol
             if rung.kind == "sos":
-                res = max_h_at_degree(gs, rung.order, best.h, upper, rtol=rtol, max_solves=budget,
-                                      form=form, progress=progress, steps=steps, deadline=deadline)
+                res = max_h_at_degree(gs, rung.order, best.h, upper, rtol=rung_rtol,
+                                      max_solves=budget, form=form, progress=progress,
+                                      steps=steps, deadline=deadline)
                 solves += res.solves
                 if res.certificate is not None and float(res.certificate.h) > best.h:
                     best = _Best(res.h_lo, res.certificate, "sos", rung.order, res.h_hi)
@@ -231,7 +264,7 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
                                          "certified" if res.certificate is not None
                                          else res.reason))
             else:
-                pres = max_h_path_complete(gs, rung.order, best.h, upper, rtol=rtol,
+                pres = max_h_path_complete(gs, rung.order, best.h, upper, rtol=rung_rtol,
                                            max_solves=budget, solver=solver, start=pc_start,
                                            progress=progress, steps=steps, deadline=deadline)
                 solves += pres.solves
@@ -241,10 +274,10 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
                     if h_pc > best.h:
                         best = _Best(h_pc, pres.certificate, "path-complete", rung.order,
                                      pres.h_hi)
-                ladder.append(LadderStep("path-complete", rung.order, pres.nodes, h_pc, pres.h_hi,
-                                         None, width(best.h), pres.solves, pres.seconds,
-                                         "certified" if pres.certificate is not None
-                                         else pres.reason))
+                ladder.append(LadderStep("path-complete", rung.order, pres.nodes, h_pc,
+                                         pres.h_hi, None, width(best.h), pres.solves,
+                                         pres.seconds, "certified" if pres.certificate
+                                         is not None else pres.reason))
     if cex is not None and best.cert is not None and Fraction(best.cert.h) >= cex.h:
         raise RuntimeError(f"internal contradiction: a checked certificate at h = "
                            f"{best.cert.h} and a checked counterexample at h = "
@@ -273,6 +306,29 @@ def climb_max_h(gs: GraphSet, r: MaxHResult, *, degree: int | str = "auto",
                    reason=_reason(r, best, cex, width(best.h)), **common)
 
 
+def _deeper_candidate(gs: GraphSet, cex: Any, lo: float, rtol: float, cert: Any) -> Any:
+    """The polytope rung's candidate: the counterexample search's cycle, or a better one that
+    a deeper search (cycles of up to :data:`CANDIDATE_MAX_LENGTH` steps, at most
+    :data:`CANDIDATE_SEARCHES` searches of the usual product budget) finds diverging below
+    it - checked exactly, so it also lowers ``h_fals``. A polytope grown from a cycle that is
+    not the spectrum-maximizing one cannot close; on rings the fastest cycles are often longer
+    than the first search's 16 steps (a 5-agent weighted ring with one digraph: 20 steps,
+    0.5% below the 14-step cycle's crossing)."""
+    from ..counterexamples.hfals import smallest_falsified_h  # noqa: PLC0415
+
+    norm = cert.P_orthonormal() if hasattr(cert, "P_orthonormal") else "auto"
+    lo_q = min(Fraction(lo), Fraction(cex.h) * (1 - Fraction(1, 10**9))) if lo > 0 else \
+        Fraction(cex.h) / 2
+    try:
+        res = smallest_falsified_h(gs, lo_q, cex.h, rtol=max(rtol, 1e-12),
+                                   max_searches=CANDIDATE_SEARCHES,
+                                   max_length=CANDIDATE_MAX_LENGTH, norm=norm)
+    except ArgumentError:
+        return cex
+    better = res.counterexample
+    return better if better is not None and better.h < cex.h else cex
+
+
 def _polytope_skip(cex: Any) -> str | None:
     """Why the polytope rung cannot run on the counterexample search's cycle (or None)."""
     if cex is None:
@@ -295,8 +351,10 @@ def _what(best: _Best) -> str:
         return (f"a path-complete Lyapunov function ({len(c.pieces)} quadratic pieces on the "
                 f"De Bruijn graph of order {best.order})")
     if best.kind == "polytope":
-        return (f"an invariant polytope ({len(c.vertices)} vertices; its norm contracts every "
-                f"DT map by lambda = {decimal_str(c.lam, up=True)})")
+        what = ("a balanced complex polytope" if type(c).__name__.startswith("Complex")
+                else "an invariant polytope")
+        return (f"{what} ({len(c.vertices)} vertices; its norm contracts every DT map by "
+                f"lambda = {decimal_str(c.lam, up=True)})")
     return "the stochastic bound (h d_max < 1, a spanning tree in every graph)"
 
 

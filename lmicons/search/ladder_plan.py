@@ -23,12 +23,27 @@ from .polynomial import degree_plan
 
 __all__ = ["LADDER_TARGET", "MAX_LIFTED", "RUNG_SOLVES", "LADDER_SOLVES", "AUTO_MAX_DEGREE",
            "PC_MAX_ORDER", "PC_MAX_UNKNOWNS", "PC_MAX_EDGE_WORK", "POLYTOPE_MAX_N",
-           "POLYTOPE_BUDGET", "METHODS", "Rung", "plan_ladder", "rung_budget", "kind_of",
-           "certificate_rung"]
+           "POLYTOPE_BUDGET", "METHODS", "REFINE_WORK", "Rung", "plan_ladder", "rung_budget",
+           "predicted_work", "refine_allowance", "kind_of", "certificate_rung"]
 
 
-#: ``"auto"`` climbs while the bracket ``(h_fals - h_lo) / h_fals`` is wider than this
+#: ``"auto"`` climbs every rung that fits its gates and budgets while the bracket
+#: ``(h_fals - h_lo) / h_fals`` is wider than this; below it, down to the caller's ``rtol``,
+#: only the rungs whose :func:`predicted_work` fits :func:`refine_allowance` (the stop rule)
 LADDER_TARGET = 5e-3
+
+
+#: the refinement allowance per agent (reduced dimension + 1), in work units: below
+#: :data:`LADDER_TARGET` a rung runs while the predicted work of the rungs run there stays
+#: within ``REFINE_WORK (gs.dim + 1)`` (60 units at 10 agents)
+REFINE_WORK = 6.0
+
+# the work models of predicted_work (one unit is about a second of one core of the 2-core
+# reference machine, measured once: benchmarks/bench_exact_limit.py); formulas of the sizes
+# only, so the same input gives the same plan everywhere
+_POLY_UNIT, _POLY_BASE = 0.01, 2.2    # a polytope build: 0.01 2.2^N (vertices grow with N)
+_SOS_UNIT = 1.1e-6                    # an SOS solve: 1.1e-6 M^4.5 (M the lifted size)
+_PC_UNIT = 2e-5                       # a path-complete solve: 2e-5 m^(k+1) N^3
 
 
 #: SOS rungs only while the lifted size ``M = C(n - 2 + d, d)`` stays within this (M = 35:
@@ -72,9 +87,12 @@ POLYTOPE_MAX_N = 12
 #: polytopes there that the exact scaling cannot) - and per build at most 3000 vertices held
 #: (the certificate's exact check is quadratic in them: 27 s of CPU at 1574 vertices, the
 #: growth and rounding 10 s), 60 generations (22 used at n = 10) and 16000 membership tests
-#: (about ``m + 1`` per vertex). A failed rung at 10 agents costs about 15 s of CPU per build
+#: (about ``m + 1`` per vertex). A failed rung at 10 agents costs about 15 s of CPU per build.
+#: A balanced complex polytope (a complex leading pair) gets 600 vertices: its memberships are
+#: SOCPs, 10-20 times an LP, and those that close are small (6-160 vertices on the rings of
+#: benchmarks/bench_exact_limit.py); a failed complex build at 12 agents costs about 13 s
 POLYTOPE_BUDGET = {"max_attempts": 2, "widen": 5000.0, "max_vertices": 3000,
-                   "max_generations": 60, "max_lps": 16000}
+                   "max_generations": 60, "max_lps": 16000, "max_complex_vertices": 600}
 
 
 #: SDP solves of one rung (its own search: midpoint, secant steps, jumps) while its solves
@@ -95,7 +113,8 @@ def certificate_rung(cert: Any) -> tuple[str, int | None, int | None]:
     ``"path-complete"``, ``"polytope"``, ``"stochastic"``, ``"s-procedure"`` for a sector
     certificate), its order (SOS half-degree or De Bruijn order; None where it has none) and
     the degree of its Lyapunov function (None for the polytope and stochastic kinds, which are
-    not polynomial). A linear-sector wrapper has its wrapped certificate's.
+    not polynomial); both polytope kinds, real and complex, are ``"polytope"``. A linear-sector
+    wrapper has its wrapped certificate's.
 
     Examples
     --------
@@ -103,6 +122,7 @@ def certificate_rung(cert: Any) -> tuple[str, int | None, int | None]:
     >>> certificate_rung(lmicons.certify(lmicons.GraphSet.example("path-3"), "0.6").certificate)
     ('cqlf', None, 2)
     """
+    from ..proofs.complex_polytope import ComplexPolytopeCertificate  # noqa: PLC0415
     from ..proofs.pathcomplete import PathCompleteCertificate  # noqa: PLC0415
     from ..proofs.polynomial import PolynomialCertificate  # noqa: PLC0415
     from ..proofs.polytope import PolytopeCertificate  # noqa: PLC0415
@@ -114,7 +134,7 @@ def certificate_rung(cert: Any) -> tuple[str, int | None, int | None]:
         return "sos", inner.d, inner.degree
     if isinstance(inner, PathCompleteCertificate):
         return "path-complete", inner.order, 2
-    if isinstance(inner, PolytopeCertificate):
+    if isinstance(inner, (PolytopeCertificate, ComplexPolytopeCertificate)):
         return "polytope", None, None
     if isinstance(inner, StochasticCertificate):
         return "stochastic", None, None
@@ -193,6 +213,46 @@ def rung_budget(rung: Rung, gs: GraphSet, max_solves: int = RUNG_SOLVES) -> int:
         if unknowns > 1500:
             return max(3, min(max_solves, round(max_solves * 1500 / unknowns)))
     return max_solves
+
+
+def predicted_work(rung: Rung, gs: GraphSet, solves: int = RUNG_SOLVES, builds: int = 1
+                   ) -> float:
+    """The work a rung is predicted to cost, in work units (about a second of one core of
+    the reference machine), from the sizes alone: a polytope build ``0.01 * 2.2^N`` (the
+    vertices grow about geometrically with the dimension ``N = gs.dim``: 0.01-0.2 at 4-6
+    agents, 1-4 at 8, 20-50 at 10, measured), an SOS solve ``1.1e-6 M^4.5`` (0.03 at
+    ``M = 10``, 0.5-1 at 20, 8-20 at 35), a path-complete solve ``2e-5 m^(k+1) N^3`` (4 at
+    order 3 with 15 agents and ``m = 3``), times the rung's solves (or builds).
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> pair = GraphSet.example("directed-switching-pair")            # N = 4
+    >>> round(predicted_work(Rung("polytope", 0, 4), pair), 3)
+    0.234
+    >>> round(predicted_work(Rung("sos", 2, 10), pair), 2)              # 12 solves at M = 10
+    0.42
+    """
+    N = gs.dim
+    if rung.kind == "polytope":
+        return builds * _POLY_UNIT * _POLY_BASE ** N
+    if rung.kind == "sos":
+        return solves * _SOS_UNIT * float(rung.size) ** 4.5
+    if rung.kind == "path-complete":
+        return solves * _PC_UNIT * gs.m ** (rung.order + 1) * float(N) ** 3
+    return 0.0
+
+
+def refine_allowance(gs: GraphSet) -> float:
+    """The work the ladder may spend below :data:`LADDER_TARGET`: ``REFINE_WORK (N + 1)``.
+
+    Examples
+    --------
+    >>> from lmicons import GraphSet
+    >>> refine_allowance(GraphSet.example("directed-switching-pair"))
+    30.0
+    """
+    return REFINE_WORK * (gs.dim + 1)
 
 
 def _pc_gate(gs: GraphSet, k: int, solver: str) -> str | None:
