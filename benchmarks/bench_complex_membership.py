@@ -62,7 +62,7 @@ def grow_polygon(B, starts, p, max_vertices=3000, max_gen=60, tol=1e-10):
                 if m.value > 1 + tol:
                     add(w)
                     nxt.append(w)
-                    if P.M > max_vertices:
+                    if max_vertices < P.M:
                         return {"closed": False, "vertices": P.M, "generations": g + 1,
                                 "tests": tests}
         if not nxt:
