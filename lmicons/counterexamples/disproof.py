@@ -300,9 +300,9 @@ def _enclosed_dt_disproof(gs: GraphSet, h: Fraction, lbars: tuple) -> Disproof |
             return Disproof(
                 kind="dt-mode-not-converging", graph=name, mode="DT", eigenvalue=lam,
                 detail=(f"the sampled-data map of this graph has an eigenvalue of modulus > 1 "
-                        f"at h = {h} (|1 - h nu| = {mag:.10g} for nu = {_c(lam)}; the map's "
-                        "ball encloses e^(hA)), so staying in this DT mode never reaches "
-                        "consensus"),
+                        f"at h = {h} (z = {_c(1 - hf * complex(lam))}, |z| = {mag:.10g}; the "
+                        "map's ball encloses e^(hA)), so staying in this DT mode never "
+                        "reaches consensus"),
                 method=f"{how} (ball maps)")
     return None
 
@@ -326,9 +326,10 @@ def _dt_disproof(gs: GraphSet, name: str, h: Fraction, lam: complex, mag: float,
     else:
         what = (f"the lifted DT map (delay of {gs.lag} step(s))" if gs.lag else
                 "the sampled-data map" if gs.pointwise else "the DT map I - h F")
+        z = 1 - float(h) * complex(lam)
         detail = (f"{what} of this graph has an eigenvalue of modulus >= 1 at h = {h} "
-                  f"(|1 - h nu| = {mag:.10g} for nu = {_c(lam)}), so staying in this DT "
-                  "mode never reaches consensus")
+                  f"(z = {_c(z)}, |z| = {mag:.10g}), so staying in this DT mode never "
+                  "reaches consensus")
     return Disproof(kind="dt-mode-not-converging", graph=name, mode="DT", eigenvalue=lam,
                     detail=detail, method=method)
 

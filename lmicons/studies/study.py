@@ -8,6 +8,8 @@ A study (YAML or JSON) names a task, its ``h`` and options, and the graph sets::
     options: {rtol: 1.0e-4}  # keyword arguments of the API call
     agent: double-integrator:kp=1,kv=2   # optional: the agents' model (a preset, a mapping
                                          # with A, B, K, or a list of them: one row each)
+    delay: [d=1, d=2]        # optional: a delay (d=STEPS or tau=TIME[,structure=S], or a
+                             # mapping with d, tau, structure, ct), or a list: one row each
     graphs:
       family: random-directed   # random-directed | random-undirected | relabelled-copies
       n: [5, 10, 20]
@@ -46,6 +48,7 @@ import yaml
 from ..counterexamples.falsify import find_counterexample
 from ..errors import LmiconsError, StudyError
 from ..model.agent import as_agent
+from ..model.delay import as_delay
 from ..model.families import FAMILIES, random_graph_set
 from ..model.graphinput import _ExactLoader
 from ..model.graphs import GraphSet
@@ -67,7 +70,7 @@ TASK_ALIASES = {"max-certified-h": "max-h", "max-decay-rate": "rate",
                 "find-counterexample": "falsify"}
 #: Parameters the runner fills in itself (never options).
 _RESERVED = ("gs", "h", "progress")
-_KEYS = ("name", "description", "task", "h", "options", "graphs", "agent")
+_KEYS = ("name", "description", "task", "h", "options", "graphs", "agent", "delay")
 _FAMILY_KEYS = ("family", "n", "m", "p", "weights", "seeds")
 
 
@@ -198,6 +201,7 @@ class Study:
     source: str = "study"
     description: str = ""
     agents: tuple[Any, ...] = ()
+    delays: tuple[Any, ...] = ()
 
     @property
     def function(self) -> Callable[..., Any]:
@@ -215,7 +219,8 @@ class Study:
                 "h": None if self.h is None else fraction_str(self.h),
                 "options": self.options, "graphs": self.graphs, "rows": len(self.rows),
                 "source": self.source,
-                "agent": [None if a is None else a.to_dict() for a in self.agents] or None}
+                "agent": [None if a is None else a.to_dict() for a in self.agents] or None,
+                "delay": [d.to_dict() for d in self.delays] or None}
 
     def __str__(self) -> str:
         h = "" if self.h is None else f" at h = {fraction_str(self.h)}"
@@ -535,6 +540,9 @@ def _parse(data: Any, source: str, base: Path) -> Study:
     agents = _agents(data.get("agent"), source)
     if agents != (None,):
         made = [(gs.with_agent(a), meta) for gs, meta in made for a in agents]
+    delays = _delays(data.get("delay"), source)
+    if delays:
+        made = [(gs.with_delay(d), meta) for gs, meta in made for d in delays]
     hs = None if h is None else fraction_str(h)
     rows, ids = [], {}
     for gs, meta in made:
@@ -548,7 +556,28 @@ def _parse(data: Any, source: str, base: Path) -> Study:
                              weights=tuple(meta.get("weights", ())), seed=meta.get("seed"),
                              source=meta.get("source")))
     return Study(name.strip(), task, h, options, norm, tuple(rows), source=source,
-                 description=description, agents=() if agents == (None,) else agents)
+                 description=description, agents=() if agents == (None,) else agents,
+                 delays=delays)
+
+
+def _delays(raw: Any, source: str) -> tuple[Any, ...]:
+    """The ``delay`` entry: one delay or a list of them (empty: no delay)."""
+    if raw is None:
+        return ()
+    items = raw if isinstance(raw, list) else [raw]
+    if not items:
+        raise StudyError(f"{source}: delay: empty list")
+    out = []
+    for k, d in enumerate(items):
+        where = f"{source}: delay" + (f"[{k}]" if isinstance(raw, list) else "")
+        try:
+            out.append(as_delay(_json_value(d, where) if not isinstance(d, str) else d,
+                                source=where))
+        except LmiconsError as exc:
+            raise StudyError(" ".join(str(exc).split())) from None
+    if len(set(out)) != len(out):
+        raise StudyError(f"{source}: delay: {_show(raw)} repeats a delay")
+    return tuple(out)
 
 
 def _agents(raw: Any, source: str) -> tuple[Any, ...]:

@@ -22,7 +22,6 @@ from collections.abc import Mapping
 from fractions import Fraction
 from typing import Any
 
-from ..model.agent import as_agent
 from ..model.graphs import GraphSet
 from ..proofs.exact import fraction_str
 from ..proofs.jsonio import json_float
@@ -122,9 +121,9 @@ def _rebuild(d: Mapping[str, Any]) -> GraphSet:
     graphs = d["graphs"]
     adjacency = tuple(tuple(tuple(q(x) for x in row) for row in g["adjacency"])
                       for g in graphs.values())
-    return GraphSet(adjacency, tuple(graphs), tuple(d["nodes"]), name=d["name"],
-                    directed=d["directed"], description=d.get("description", ""),
-                    agent=as_agent(d.get("agent"), source="graph_set.agent"))
+    gs = GraphSet(adjacency, tuple(graphs), tuple(d["nodes"]), name=d["name"],
+                  directed=d["directed"], description=d.get("description", ""))
+    return gs.with_model_data(d, source="graph_set")
 
 
 def _hook(spec: Mapping[str, Any]) -> None:
