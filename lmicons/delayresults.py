@@ -109,7 +109,8 @@ class MaxDelayResult:
     """The largest delay ``tau`` for CT switching alone, bracketed.
 
     The true limit ``sup {tau : consensus at every tau' in [0, tau]}`` lies in
-    ``[tau_lo, tau_fals]``: the certificate proves the whole interval ``[0, tau_lo]``, the
+    ``[tau_lo, tau_fals]``: the certificate proves the whole interval ``[0, tau_lo]`` (relative
+    structure; a neighbours certificate proves ``tau_lo`` alone: its ``tau_from``), the
     counterexample one mode that fails at ``tau_fals`` (staying in it is a switching signal).
 
     Attributes

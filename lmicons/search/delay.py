@@ -5,7 +5,7 @@
   ``x' = -D_s x + A_s x(t - tau)``), by a Bessel-Legendre Lyapunov-Krasovskii certificate
   (:mod:`lmicons.proofs.delay`) or disproved by one mode (:mod:`lmicons.proofs.delay_root`);
 * :func:`max_delay` - the bracket ``[tau_lo, tau_fals]`` on the largest ``tau``: ``tau_lo``
-  certified on all of ``[0, tau_lo]``, ``tau_fals`` just above the smallest single-mode limit
+  certified on all of ``[0, tau_lo]`` (relative; neighbours: at ``tau_lo`` alone), ``tau_fals`` just above the smallest single-mode limit
   ``tau_nec`` (relative), where one mode provably diverges.
 
 The search is a bisection on ``tau`` whose lower end jumps to each candidate's own level (the
@@ -303,8 +303,9 @@ def max_delay(gs: GraphSet, *, structure: str = "relative", order: int = DEFAULT
         return result(Verdict.INCONCLUSIVE, f"no delay certificate of order {order} found "
                                             f"({prob.solves} solves)", cex=cex,
                       solves=prob.solves, tau_solver=tau_solver)
-    parts = [f"tau_lo = {decimal_str(cert.tau, up=False)} proved exactly (every tau in "
-             f"[0, tau_lo]) by the {cert.functional}"]
+    span = "every tau in [0, tau_lo]" if cert.tau_from == 0 else "at tau_lo alone"
+    parts = [f"tau_lo = {decimal_str(cert.tau, up=False)} proved exactly ({span}) by the "
+             f"{cert.functional}"]
     if cex is not None:
         parts.append(f"tau_fals = {decimal_str(cex.tau, up=True)}: mode {cex.graph} alone "
                      f"diverges there (a root of its characteristic quasi-polynomial in "

@@ -31,7 +31,7 @@ from ..model.graphs import GraphSet
 from ..model.network import mixed_delay_problem
 from ..model.subspace import orthonormal_reduced
 from ..proofs.counterexample import Counterexample
-from ..proofs.exact import float_above, round_down, round_up
+from ..proofs.exact import float_above, float_below, round_down, round_up
 from ..results import DecayRateResult, MaxHResult, SearchStep, Verdict
 from ..solvers.work import Deadline
 
@@ -197,7 +197,7 @@ def max_h_pointwise(gs: GraphSet, *, rtol: float = 1e-6, progress: Any = None,
         solves += r.sdp_solves
         status = r.verdict.name.lower()
         if r.verdict is Verdict.CERTIFIED:
-            lo, lo_cert = float(hq), r.certificate
+            lo, lo_cert = float_below(hq), r.certificate     # what is proved, rounded down
         else:
             if r.counterexample is not None and (h_fals is None or hq < h_fals):
                 h_fals, cex = hq, r.counterexample
@@ -299,8 +299,9 @@ def rates_pointwise(gs: GraphSet, hq: Fraction, *, rtol: float, max_solves: int,
                                graph_set=gs.name, model=gs.model)
     kap = float_above(kc.kappa)
     alpha = -0.5 * math.log(kap) if 0 < kap < 1 else 0.0
-    reason = ("sampled-data (zoh) agents: DT-only switching at this h, so the rate is the DT "
-              "factor kappa per step (no CT mode, no CT rate); alpha = -ln(kappa)/2 per DT step")
+    what = "a DT delay" if gs.lag else "sampled-data (zoh) agents"
+    reason = (f"{what}: DT-only switching at this h, so the rate is the DT factor kappa per "
+              "step (no CT mode, no CT rate); alpha = -ln(kappa)/2 per DT step")
     return DecayRateResult(Verdict.CERTIFIED, hf, 0.0, kap, alpha, 0.0, kap_lim,
                            -0.5 * math.log(kap_lim) if 0 < kap_lim < 1 else None, kc, None, kc,
                            eng.solves, tuple(steps), reason, seconds, graph_set=gs.name,
