@@ -3,13 +3,15 @@
 A study (YAML or JSON) names a task, its ``h`` and options, and the graph sets::
 
     name: conservatism-vs-n
-    task: max-h              # max-h | certify | rate | falsify
-    h: 0.5                   # for certify, rate and falsify (exact: 0.5 is 1/2)
+    task: max-h              # max-h | certify | rate | falsify | max-delay
+    h: 0.5                   # for certify, rate and falsify (exact: 0.5 is 1/2); max-delay:
+                             # without h the largest CT delay tau, with h the largest DT d
     options: {rtol: 1.0e-4}  # keyword arguments of the API call
     agent: double-integrator:kp=1,kv=2   # optional: the agents' model (a preset, a mapping
                                          # with A, B, K, or a list of them: one row each)
-    delay: [d=1, d=2]        # optional: a delay (d=STEPS or tau=TIME[,structure=S], or a
-                             # mapping with d, tau, structure, ct), or a list: one row each
+    delay: [d=1, d=2]        # optional: a DT delay (d=STEPS[,structure=S], or a mapping
+                             # with d, structure, ct), or a list: one row each (not for
+                             # max-delay, which searches the delay)
     graphs:
       family: random-directed   # random-directed | random-undirected | relabelled-copies
       n: [5, 10, 20]
@@ -25,8 +27,11 @@ with a one-line message naming the file, the key and the value. Options are chec
 the signature of the API function the task calls (so options added to the API later work
 unchanged), by the annotated type where it is ``bool``, ``int``, ``float`` or ``str``, and
 by one call of the function on a two-agent graph set, which runs the function's own argument
-checks. Each row of :attr:`Study.rows` is one graph set with a stable id: the SHA-256 of the
-graph set's canonical dictionary (:meth:`GraphSet.to_dict`), the task, ``h`` and the options.
+checks; agents and delays the task cannot answer are refused the same way
+(:mod:`lmicons.studies.keys`: a CT delay with max-h, certify, rate or falsify is mixed CT/DT
+switching with a delay, not covered; CT delays are the task max-delay). Each row of
+:attr:`Study.rows` is one graph set with a stable id: the SHA-256 of the graph set's canonical
+dictionary (:meth:`GraphSet.to_dict`), the task, ``h`` and the options.
 """
 
 from __future__ import annotations
@@ -47,14 +52,23 @@ import yaml
 
 from ..counterexamples.falsify import find_counterexample
 from ..errors import LmiconsError, StudyError
-from ..model.agent import as_agent
-from ..model.delay import as_delay
 from ..model.families import FAMILIES, random_graph_set
 from ..model.graphinput import _ExactLoader
 from ..model.graphs import GraphSet
 from ..proofs.exact import fraction_str, to_fraction, to_level
 from ..search.certify import certify
+from ..search.delay import max_delay
 from ..search.maxh import max_certified_h, max_decay_rate
+from .keys import (
+    call_task,
+    check_file_model,
+    check_models,
+    read_agents,
+    read_delays,
+    unused_option,
+)
+from .keys import json_value as _json_value
+from .keys import show as _show
 
 __all__ = ["TASKS", "TASK_ALIASES", "Study", "StudyRow", "load_study", "row_id", "task_function"]
 
@@ -64,6 +78,7 @@ TASKS: dict[str, Callable[..., Any]] = {
     "certify": certify,
     "rate": max_decay_rate,
     "falsify": find_counterexample,
+    "max-delay": max_delay,
 }
 #: Other names of the tasks: the API function's (and the command's alias), kebab-case
 TASK_ALIASES = {"max-certified-h": "max-h", "max-decay-rate": "rate",
@@ -168,9 +183,10 @@ class Study:
     ----------
     name : str
     task : str
-        ``"max-h"``, ``"certify"``, ``"rate"`` or ``"falsify"``.
+        ``"max-h"``, ``"certify"``, ``"rate"``, ``"falsify"`` or ``"max-delay"``.
     h : Fraction or None
-        The sampling period (not for ``max-h``).
+        The sampling period (not for ``max-h``; optional for ``max-delay``: with it the
+        largest DT delay ``d`` at ``h``, without it the largest CT delay ``tau``).
     options : dict
         Keyword arguments of the API call (JSON values).
     graphs : dict
@@ -308,13 +324,6 @@ def load_study(path: str | Path) -> Study:
 
 
 # ---------------------------------------------------------------------------- parsing
-def _show(value: Any) -> str:
-    if isinstance(value, Decimal):
-        return str(value)
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
 def _int(value: Any, where: str, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         raise StudyError(f"{where}: {_show(value)} is not an integer >= {low}")
@@ -340,29 +349,6 @@ def _number(value: Any, where: str) -> Fraction:
         raise StudyError(f"{where}: {_show(value)} is not a finite number") from None
 
 
-def _json_value(value: Any, where: str) -> Any:
-    """A JSON-ready copy of an option value; decimals become floats when exact."""
-    if value is None or isinstance(value, (bool, int, str)):
-        return value
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise StudyError(f"{where}: {value!r} is not finite")
-        return value
-    if isinstance(value, Decimal):
-        if not value.is_finite():
-            raise StudyError(f"{where}: {value} is not finite")
-        f = float(value)
-        if Fraction(repr(f)) != Fraction(value):
-            raise StudyError(f"{where}: {value} has more digits than a float holds; write "
-                             f"it as a string (\"{value}\") to keep it exact")
-        return f
-    if isinstance(value, list):
-        return [_json_value(v, f"{where}[{k}]") for k, v in enumerate(value)]
-    if isinstance(value, Mapping):
-        return {str(k): _json_value(v, f"{where}.{k}") for k, v in value.items()}
-    raise StudyError(f"{where}: {_show(value)} is not a number, string, list or mapping")
-
-
 def _options(raw: Any, task: str, h: Fraction | None, source: str) -> dict[str, Any]:
     if raw is None:
         return {}
@@ -385,6 +371,9 @@ def _options(raw: Any, task: str, h: Fraction | None, source: str) -> dict[str, 
         if key not in known and not accepts_any:
             raise StudyError(f"{where}: unknown option of {fn.__name__} (options: "
                              f"{', '.join(known)})")
+        unused = unused_option(task, key, h)
+        if unused:
+            raise StudyError(f"{where}: {unused}")
         value = _json_value(value, where)
         ann = params[key].annotation if key in params else ""
         ann = ann if isinstance(ann, str) else getattr(ann, "__name__", "")
@@ -397,11 +386,12 @@ def _options(raw: Any, task: str, h: Fraction | None, source: str) -> dict[str, 
         if ann == "str" and not isinstance(value, str):
             raise StudyError(f"{where}: {_show(value)} is not a string")
         opts[key] = value
-    # the function's own argument checks, on a two-agent graph set (closed forms, no SDP)
-    probe = GraphSet.from_adjacency([[[0, 1], [1, 0]]], name="options-check")
-    args = (probe,) if h is None else (probe, fraction_str(h))
+    # the function's own argument checks, on a two-agent graph set (closed forms, no SDP;
+    # max-delay at h: a weight that fails at d = 0 already, so the DT search stops there)
+    w = 1 if task != "max-delay" or h is None else math.floor(1 / h) + 1
+    probe = GraphSet.from_adjacency([[[0, w], [w, 0]]], name="options-check")
     try:
-        fn(*args, **opts)
+        call_task(fn, task, probe, None if h is None else fraction_str(h), opts)
     except (LmiconsError, TypeError, ValueError) as exc:
         raise StudyError(f"{source}: options: {' '.join(str(exc).split())}") from None
     return opts
@@ -511,7 +501,7 @@ def _parse(data: Any, source: str, base: Path) -> Study:
         if data.get("h") is not None:
             raise StudyError(f"{source}: h: {_show(data['h'])} is not used by task max-h "
                              "(it searches h)")
-    else:
+    elif data.get("h") is not None or task != "max-delay":  # max-delay: tau, or d at h
         if data.get("h") is None:
             raise StudyError(f"{source}: h: missing (task {task} runs at one h)")
         h = _number(data["h"], f"{source}: h")
@@ -537,12 +527,19 @@ def _parse(data: Any, source: str, base: Path) -> Study:
         made, norm = _file_rows(g, source, base)
     else:
         made, norm = _family_rows(g, source)
-    agents = _agents(data.get("agent"), source)
+    agents = read_agents(data.get("agent"), source)
+    delays = read_delays(data.get("delay"), source)
+    check_models(TASKS[task], task, h, options, agents, delays, source,
+                 many_agents=isinstance(data.get("agent"), list),
+                 many_delays=isinstance(data.get("delay"), list))
     if agents != (None,):
         made = [(gs.with_agent(a), meta) for gs, meta in made for a in agents]
-    delays = _delays(data.get("delay"), source)
     if delays:
         made = [(gs.with_delay(d), meta) for gs, meta in made for d in delays]
+    for gs, meta in made:            # a graph-set file's own agent or delay
+        if meta["family"] == "files" and (gs.agent is not None or gs.delay is not None):
+            check_file_model(TASKS[task], task, h, options, gs,
+                             f"{source}: graphs.files: {meta['source']}")
     hs = None if h is None else fraction_str(h)
     rows, ids = [], {}
     for gs, meta in made:
@@ -559,42 +556,3 @@ def _parse(data: Any, source: str, base: Path) -> Study:
                  description=description, agents=() if agents == (None,) else agents,
                  delays=delays)
 
-
-def _delays(raw: Any, source: str) -> tuple[Any, ...]:
-    """The ``delay`` entry: one delay or a list of them (empty: no delay)."""
-    if raw is None:
-        return ()
-    items = raw if isinstance(raw, list) else [raw]
-    if not items:
-        raise StudyError(f"{source}: delay: empty list")
-    out = []
-    for k, d in enumerate(items):
-        where = f"{source}: delay" + (f"[{k}]" if isinstance(raw, list) else "")
-        try:
-            out.append(as_delay(_json_value(d, where) if not isinstance(d, str) else d,
-                                source=where))
-        except LmiconsError as exc:
-            raise StudyError(" ".join(str(exc).split())) from None
-    if len(set(out)) != len(out):
-        raise StudyError(f"{source}: delay: {_show(raw)} repeats a delay")
-    return tuple(out)
-
-
-def _agents(raw: Any, source: str) -> tuple[Any, ...]:
-    """The ``agent`` entry: one agents' model or a list of them (None: single integrators)."""
-    if raw is None:
-        return (None,)
-    items = raw if isinstance(raw, list) else [raw]
-    if not items:
-        raise StudyError(f"{source}: agent: empty list")
-    out = []
-    for k, a in enumerate(items):
-        where = f"{source}: agent" + (f"[{k}]" if isinstance(raw, list) else "")
-        try:
-            out.append(as_agent(_json_value(a, where) if not isinstance(a, str) else a,
-                                source=where))
-        except LmiconsError as exc:
-            raise StudyError(" ".join(str(exc).split())) from None
-    if len(set(out)) != len(out):
-        raise StudyError(f"{source}: agent: {_show(raw)} repeats a model")
-    return tuple(out)

@@ -11,6 +11,9 @@ What is summarised depends on the task:
   counterexample was found);
 * ``rate``: the certified combined rate ``alpha`` and ``alpha / alpha_limit`` (the mode-wise
   limit no CQLF beats);
+* ``max-delay`` without ``h``: the certified ``tau_lo`` and ``tau_lo / tau_nec`` (how much of
+  the smallest single-mode limit a Lyapunov-Krasovskii certificate reaches) and the relative
+  width of ``[tau_lo, tau_fals]``; with ``h``: the largest DT delay ``d_lo`` certified;
 * ``certify`` and ``falsify``: the verdict counts;
 
 and always the number of rows, failed rows (errors) and the API call's seconds. "Worst" is
@@ -55,7 +58,10 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> tuple[dict[str, Any], ...]:
         ``seconds_median, seconds_max``, and for ``max-h`` rows ``ratio_median, ratio_q1,
         ratio_q3, ratio_worst, bracket_median, bracket_worst``, for ``rate`` rows
         ``alpha_median, alpha_worst, alpha_ratio_median, alpha_ratio_q1, alpha_ratio_q3,
-        alpha_ratio_worst`` (None where no row has the value).
+        alpha_ratio_worst``, for ``max-delay`` rows without ``h`` ``tau_lo_median,
+        tau_lo_worst, tau_ratio_median, tau_ratio_q1, tau_ratio_q3, tau_ratio_worst,
+        bracket_median, bracket_worst`` and with ``h`` ``d_lo_median, d_lo_q1, d_lo_q3,
+        d_lo_worst, d_lo_max`` (None where no row has the value).
 
     Examples
     --------
@@ -95,8 +101,25 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> tuple[dict[str, Any], ...]:
             s.update(alpha_median=a["median"], alpha_worst=a["min"],
                      alpha_ratio_median=ar["median"], alpha_ratio_q1=ar["q1"],
                      alpha_ratio_q3=ar["q3"], alpha_ratio_worst=ar["min"])
+        if "max-delay" in tasks:
+            s.update(_max_delay_stats(ok))
         out.append(s)
     return tuple(out)
+
+
+def _max_delay_stats(ok: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The ``max-delay`` summary of a group: ``d_lo`` (rows with ``h``) or ``tau_lo``."""
+    if any(r.get("h_exact") is not None for r in ok):
+        d = _stats(r.get("d_lo") for r in ok)           # -1: no d certified, not even 0
+        return {"d_lo_median": d["median"], "d_lo_q1": d["q1"], "d_lo_q3": d["q3"],
+                "d_lo_worst": d["min"], "d_lo_max": d["max"]}
+    t = _stats(r.get("tau_lo") for r in ok)
+    q = _stats(r.get("tau_lo_over_tau_nec") for r in ok)
+    b = _stats(r.get("bracket_width") for r in ok)
+    return {"tau_lo_median": t["median"], "tau_lo_worst": t["min"],
+            "tau_ratio_median": q["median"], "tau_ratio_q1": q["q1"], "tau_ratio_q3": q["q3"],
+            "tau_ratio_worst": q["min"], "bracket_median": b["median"],
+            "bracket_worst": b["max"]}
 
 
 def _f(x: Any, fmt: str) -> str:
@@ -126,7 +149,13 @@ def summary_table(summary: Sequence[Mapping[str, Any]], task: str) -> str:
         3   2     1       0          1          0             0      0.50    0.50
     """
     head = f"{'n':>3} {'m':>3}  {'rows':>4}  {'failed':>6}"
-    if task == "max-h":
+    steps = any("d_lo_median" in s for s in summary)
+    if task == "max-delay" and steps:
+        head += f"  {'d_lo median':>11}  {'min':>5}  {'max':>5}"
+    elif task == "max-delay":
+        head += (f"  {'tau_lo median':>13}  {'worst':>9}  {'tau_lo/tau_nec median':>21}  "
+                 f"{'worst':>7}  {'bracket median':>14}")
+    elif task == "max-h":
         head += (f"  {'h_lo/h_nec median':>17}  {'worst':>7}  {'bracket median':>14}  "
                  f"{'worst':>7}")
     elif task == "rate":
@@ -141,7 +170,16 @@ def summary_table(summary: Sequence[Mapping[str, Any]], task: str) -> str:
     lines = [head]
     for s in summary:
         line = f"{s['n']:>3} {s['m']:>3}  {s['rows']:>4}  {s['failed']:>6}"
-        if task == "max-h":
+        if task == "max-delay" and steps:
+            line += (f"  {_f(s.get('d_lo_median'), '.1f'):>11}  "
+                     f"{_f(s.get('d_lo_worst'), '.0f'):>5}  {_f(s.get('d_lo_max'), '.0f'):>5}")
+        elif task == "max-delay":
+            line += (f"  {_f(s.get('tau_lo_median'), '.6g'):>13}  "
+                     f"{_f(s.get('tau_lo_worst'), '.5g'):>9}  "
+                     f"{_f(s.get('tau_ratio_median'), '.6f'):>21}  "
+                     f"{_f(s.get('tau_ratio_worst'), '.5f'):>7}  "
+                     f"{_f(s.get('bracket_median'), '.2e'):>14}")
+        elif task == "max-h":
             line += (f"  {_f(s.get('ratio_median'), '.6f'):>17}  "
                      f"{_f(s.get('ratio_worst'), '.5f'):>7}  "
                      f"{_f(s.get('bracket_median'), '.2e'):>14}  "
@@ -166,8 +204,10 @@ def plot_summary(summary: Sequence[Mapping[str, Any]], task: str, path: str | Pa
     """Draw the summary against ``n``, one line per ``m``, and write it to ``path``.
 
     ``max-h``: the median of ``h_lo / h_nec`` with its quartile band and the worst value
-    (triangles); ``rate``: the same for ``alpha / alpha_limit``; ``certify`` / ``falsify``:
-    the fraction of rows certified / disproved.
+    (triangles); ``rate``: the same for ``alpha / alpha_limit``; ``max-delay``: the same for
+    ``tau_lo / tau_nec`` (``tau_lo`` itself where no single mode has a finite limit: the
+    neighbours structure), or for ``d_lo`` (with ``h``); ``certify`` / ``falsify``: the
+    fraction of rows certified / disproved.
 
     Parameters
     ----------
@@ -204,6 +244,13 @@ def plot_summary(summary: Sequence[Mapping[str, Any]], task: str, path: str | Pa
     elif task == "rate":
         key, band = "alpha_ratio_median", ("alpha_ratio_q1", "alpha_ratio_q3")
         label, worst_key = "alpha / alpha_limit", "alpha_ratio_worst"
+    elif task == "max-delay" and any("d_lo_median" in s for s in summary):
+        key, band, label, worst_key = "d_lo_median", ("d_lo_q1", "d_lo_q3"), "d_lo", "d_lo_worst"
+    elif task == "max-delay" and any(s.get("tau_ratio_median") is not None for s in summary):
+        key, band = "tau_ratio_median", ("tau_ratio_q1", "tau_ratio_q3")
+        label, worst_key = "tau_lo / tau_nec", "tau_ratio_worst"
+    elif task == "max-delay":
+        key, band, label, worst_key = "tau_lo_median", None, "tau_lo", "tau_lo_worst"
     else:
         key, band, worst_key = None, None, ""
         label = "fraction certified" if task == "certify" else "fraction disproved"
@@ -216,10 +263,8 @@ def plot_summary(summary: Sequence[Mapping[str, Any]], task: str, path: str | Pa
             ax.plot(ns, ys, "o-", label=f"m = {m}")
             continue
         ys = np.array([np.nan if s.get(key) is None else s[key] for s in rows], dtype=float)
-        lo = np.array([np.nan if s.get(band[0]) is None else s[band[0]] for s in rows],
-                      dtype=float)
-        hi = np.array([np.nan if s.get(band[1]) is None else s[band[1]] for s in rows],
-                      dtype=float)
+        lo, hi = ([np.array([np.nan if s.get(b) is None else s[b] for s in rows], dtype=float)
+                   for b in band] if band is not None else (ys, ys))
         worst = np.array([np.nan if s.get(worst_key) is None else s[worst_key]
                           for s in rows], dtype=float)
         (line,) = ax.plot(ns, ys, "o-", label=f"m = {m} (median)")
@@ -227,7 +272,7 @@ def plot_summary(summary: Sequence[Mapping[str, Any]], task: str, path: str | Pa
         ax.plot(ns, worst, "v", color=line.get_color(), alpha=0.7,
                 label=f"m = {m} (worst)")
     ax.set_xlabel("n (agents)")
-    ax.set_ylabel(label + ("" if key is None else "  (band: quartiles)"))
+    ax.set_ylabel(label + ("" if key is None or band is None else "  (band: quartiles)"))
     if key is None:
         ax.set_ylim(-0.05, 1.05)
     ax.set_xticks(sorted({s["n"] for s in summary}))

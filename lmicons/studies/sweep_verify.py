@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
@@ -34,12 +35,15 @@ from typing import Any
 from ..errors import LmiconsError
 from ..model.sector import as_sector
 from ..proofs.counterexample import Counterexample
+from ..proofs.delay import DelayCertificate
+from ..proofs.delay_root import DelayCounterexample
 from ..proofs.exact import float_above, float_below, fraction_str
 from ..proofs.linear_sector import LinearSectorCertificate
 from ..proofs.registry import load_certificate
 from ..proofs.sector import SectorCertificate, SectorCounterexample
 from ..search.ladder import certificate_rung
 from .study import row_id
+from .verify_delay import file_graph_dict, max_delay_mismatches
 
 __all__ = ["FILE_COLUMNS", "SHA_COLUMNS", "LEGACY", "Mismatch", "SweepVerification",
            "sha256_bytes", "sha256_file", "sha_column", "trust_problems", "verify_row"]
@@ -163,15 +167,16 @@ def trust_problems(row: Mapping[str, Any], out: str | Path) -> list[tuple[str, s
     if row.get("verdict") == "DISPROVED" and row.get("task") == "falsify" \
             and row.get("counterexample") is None:
         found.append(("", "DISPROVED, but the row names no counterexample"))
-    for col, up in (("h_lo", False), ("h_fals", True)):
+    for col, up in (("h_lo", False), ("h_fals", True), ("tau_lo", False), ("tau_fals", True)):
         q, v = _exact(row.get(f"{col}_exact")), row.get(col)
         if row.get(f"{col}_exact") is not None and (q is None or v is None or v != (
                 float_above(q) if up else float_below(q))):
             found.append(("", f"{col} = {v!r} is not {col}_exact = "
                               f"{row.get(f'{col}_exact')!r} rounded {'up' if up else 'down'}"))
-    lo, fals = row.get("h_lo"), row.get("h_fals")
-    if lo is not None and fals is not None and not lo < fals:
-        found.append(("", f"h_lo = {lo!r} is not below h_fals = {fals!r}"))
+    for low, high in (("h_lo", "h_fals"), ("tau_lo", "tau_fals"), ("d_lo", "d_fals")):
+        lo, fals = row.get(low), row.get(high)
+        if lo is not None and fals is not None and not lo < fals:
+            found.append(("", f"{low} = {lo!r} is not below {high} = {fals!r}"))
     return found
 
 
@@ -298,11 +303,13 @@ def _disproof_again(row: Mapping[str, Any], out: Path, options: Mapping[str, Any
 
     try:
         base = _rebuild_graph_set(row, out)
-        # the study's agents' models (one row per model): the one whose id is the row's
+        # the study's agents' models and delays (one row per pair): the one whose id is the
+        # row's
         study_file = out / "study.json"
-        agents = (json.loads(study_file.read_text(encoding="utf-8")).get("agent") or [None]
-                  if study_file.exists() else [None])
-        found = [g for g in (base.with_agent(a) for a in agents)
+        study = json.loads(study_file.read_text(encoding="utf-8")) if study_file.exists() \
+            else {}
+        agents, delays = study.get("agent") or [None], study.get("delay") or [None]
+        found = [g for g in (base.with_agent(a).with_delay(d) for a in agents for d in delays)
                  if row_id(g.to_dict(), row["task"], row.get("h_exact"), options) == row["id"]]
     except (LmiconsError, OSError, KeyError, TypeError, ValueError) as exc:
         return f"DISPROVED without a file, and its graph set cannot be rebuilt: {exc}"
@@ -310,7 +317,7 @@ def _disproof_again(row: Mapping[str, Any], out: Path, options: Mapping[str, Any
         return ("DISPROVED without a file, and the graph set rebuilt from the row's "
                 "parameters is not the row's (its id differs)")
     gs = found[0]
-    if row["task"] == "max-h" or h is None:
+    if row["task"] == "max-h" or h is None:  # (max-delay without h: no spanning tree, any tau)
         return None if ct_mode_disproof(gs) is not None else (
             "DISPROVED (no h > 0 works), but every CT mode alone converges (single "
             "integrators: every graph has a directed spanning tree)")
@@ -388,7 +395,7 @@ def verify_row(row: Mapping[str, Any], out: str | Path, *, source: str = "rows.j
         try:
             cert = load_certificate(out / name)
             res = (cert.evidence if isinstance(cert, (Counterexample, SectorCounterexample))
-                   else cert.check())
+                   else cert.check())    # (a DelayCounterexample is re-proved by its check)
         except (LmiconsError, OSError) as exc:
             miss(name, f"{kind}: does not load: {exc}")
             continue
@@ -398,11 +405,24 @@ def verify_row(row: Mapping[str, Any], out: str | Path, *, source: str = "rows.j
         if not res.valid:
             miss(name, f"{kind}: does not re-prove: {res.reason}")
             continue
-        is_cex = isinstance(cert, (Counterexample, SectorCounterexample))
+        is_cex = isinstance(cert, (Counterexample, SectorCounterexample, DelayCounterexample))
         if is_cex != (kind == "counterexample"):
             miss(name, f"{kind}: the file is a {type(cert).__name__}")
             continue
-        if row_id(cert.graph_set.to_dict(), str(task), row.get("h_exact"), options) != rid:
+        if isinstance(cert, (DelayCertificate, DelayCounterexample)) != (
+                task == "max-delay" and h is None):
+            miss(name, f"{kind}: the file is a {type(cert).__name__}: "
+                       + ("a CT delay (max-delay without h) row's files are delay "
+                          "certificates and counterexamples" if task == "max-delay" and
+                          h is None else "only CT delay (max-delay without h) rows have one"))
+            continue
+        fgs = cert.graph_set
+        if fgs.pointwise and getattr(cert, "h", None) is not None and fgs.bound_h != cert.h:
+            miss(name, f"{kind}: the file's graph set is bound to another h than the file's "
+                       f"h = {fraction_str(cert.h)}")
+            continue
+        if row_id(file_graph_dict(fgs, str(task), h), str(task), row.get("h_exact"),
+                  options) != rid:
             miss(name, f"{kind}: the file is about another graph set, task, h or options "
                        "than the row (the row id does not match)")
             continue
@@ -413,9 +433,10 @@ def verify_row(row: Mapping[str, Any], out: str | Path, *, source: str = "rows.j
             miss(name, f"{kind}: the file's coupling is not the row's "
                        f"({'sector ' + str(sector) if sector else 'linear'})")
             continue
-        if h is not None and cert.h != h:
-            miss(name, f"{kind}: the file's h = {fraction_str(cert.h)} is not the row's "
-                       f"h = {fraction_str(h)}")
+        if h is not None and getattr(cert, "h", None) != h:
+            fh = getattr(cert, "h", None)
+            miss(name, f"{kind}: the file's h = {'none' if fh is None else fraction_str(fh)} "
+                       f"is not the row's h = {fraction_str(h)}")
             continue
         files[kind] = cert
     checked = len(files)
@@ -459,10 +480,17 @@ def verify_row(row: Mapping[str, Any], out: str | Path, *, source: str = "rows.j
         same("kappa", float_above(kc.kappa) if kc is not None else 1.0,
              row.get("kappa_certificate") or source, "the kappa certificate's kappa rounded "
              "up" if kc is not None else "1 (no kappa certificate)")
-        if cert is not None:
+        if cert is not None and cert.graph_set.pointwise:
+            # no CT mode (sampled data, a DT delay): alpha = -ln(kappa)/2 per DT step
+            kap = float_above(cert.kappa)
+            same("alpha", -0.5 * math.log(kap) if 0 < kap < 1 else 0.0, rf,
+                 "-ln(kappa)/2 of the certificate's kappa rounded up (per DT step)")
+        elif cert is not None:
             same("alpha", cert.alpha, rf, "the certificate's combined rate")
     if task == "falsify" and cex is not None:
         same("cycle_length", len(cex.cycle), cf, "the counterexample's cycle length")
+    if task == "max-delay":
+        max_delay_mismatches(row, files, options, h, same, miss)
     # the verdict and its evidence
     named = {k: row.get(k) for k in FILE_COLUMNS if row.get(k) is not None}
     disproofs = 0

@@ -43,6 +43,9 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("kind", "string"), ("order", "int64"),
     ("rho_c", "float64"), ("kappa", "float64"), ("alpha", "float64"),
     ("rho_c_limit", "float64"), ("kappa_limit", "float64"), ("alpha_limit", "float64"),
+    ("tau_lo", "float64"), ("tau_lo_exact", "string"), ("tau_fals", "float64"),
+    ("tau_fals_exact", "string"), ("tau_nec", "float64"), ("tau_lo_over_tau_nec", "float64"),
+    ("d_lo", "int64"), ("d_fals", "int64"),
     ("method", "string"), ("cycle", "string"), ("cycle_length", "int64"),
     ("products", "int64"), ("exhaustive", "bool"), ("sdp_solves", "int64"),
     ("falsify_searches", "int64"), ("falsify_products", "int64"),
@@ -411,8 +414,8 @@ def sweep_report(out: str | Path) -> SweepResult:
 
 
 _EVIDENCE = ("status", "verdict", "h_lo", "h_lo_exact", "h_fals", "h_fals_exact", "degree",
-             "kind", "order",
-             "rho_c", "kappa", "alpha", "cycle_length", "certificate", "counterexample",
+             "kind", "order", "tau_lo", "tau_lo_exact", "tau_fals", "tau_fals_exact", "d_lo",
+             "d_fals", "rho_c", "kappa", "alpha", "cycle_length", "certificate", "counterexample",
              "rho_c_certificate", "kappa_certificate", "certificate_sha256",
              "counterexample_sha256", "rho_c_certificate_sha256", "kappa_certificate_sha256")
 

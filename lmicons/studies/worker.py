@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import gc
 import json
+import math
 import os
 import signal
 import socket
@@ -23,9 +24,10 @@ from fractions import Fraction
 from typing import Any
 
 from ..model.graphs import GraphSet
-from ..proofs.exact import fraction_str
+from ..proofs.exact import float_above, float_below, fraction_str
 from ..proofs.jsonio import json_float
 from ..search.ladder import certificate_rung
+from .keys import call_task
 from .study import task_function
 
 __all__ = ['TEST_HOOK', 'run_task', 'dask_setup']
@@ -45,18 +47,33 @@ def _num(x: Any) -> float | None:
     return None if x is None else json_float(float(x))
 
 
+#: The ``kind`` of a Lyapunov-Krasovskii certificate (task ``max-delay`` without ``h``; its
+#: ``order`` is the Bessel-Legendre order of the functional)
+LK_KIND = "lyapunov-krasovskii"
+
+
 def _rung(cert: Any) -> dict[str, Any]:
     """The ``kind``, ``order`` and ``degree`` columns of a row's certificate (None without)."""
+    from ..proofs.delay import DelayCertificate  # noqa: PLC0415
+
     if cert is None:
         return {"kind": None, "order": None, "degree": None}
+    if isinstance(cert, DelayCertificate):
+        return {"kind": LK_KIND, "order": cert.order, "degree": None}
     kind, order, degree = certificate_rung(cert)
     return {"kind": kind, "order": order, "degree": degree}
 
 
-def _fields(task: str, r: Any, gs: GraphSet) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The row's numbers and its files (JSON dictionaries) from an API result."""
+def _h_nec(gs: GraphSet) -> float | None:
+    """The ``h_nec`` column at one ``h``: the paper's necessary limit; None for a pointwise
+    family (sampled-data agents, a DT delay), whose maps are not ``I - h F`` (no such limit)."""
     from ..model.bounds import analytic_bounds  # noqa: PLC0415
 
+    return None if gs.pointwise else _num(analytic_bounds(gs).h_nec)
+
+
+def _fields(task: str, r: Any, gs: GraphSet) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The row's numbers and its files (JSON dictionaries) from an API result."""
     f: dict[str, Any] = {"verdict": r.verdict.name, "reason": r.reason,
                          "seconds": _num(r.seconds)}
     files: dict[str, Any] = {}
@@ -75,11 +92,11 @@ def _fields(task: str, r: Any, gs: GraphSet) -> tuple[dict[str, Any], dict[str, 
                  falsify_products=r.falsify_products)
         cert, cex = r.certificate, r.counterexample
     elif task == "certify":
-        f.update(h_nec=_num(analytic_bounds(gs).h_nec), method=r.method,
+        f.update(h_nec=_h_nec(gs), method=r.method,
                  **_rung(r.certificate), sdp_solves=r.sdp_solves)
         cert, cex = r.certificate, r.counterexample
     elif task == "rate":
-        f.update(h_nec=_num(analytic_bounds(gs).h_nec), rho_c=_num(r.rho_c),
+        f.update(h_nec=_h_nec(gs), rho_c=_num(r.rho_c),
                  kappa=_num(r.kappa), alpha=_num(r.alpha), rho_c_limit=_num(r.rho_c_limit),
                  kappa_limit=_num(r.kappa_limit), alpha_limit=_num(r.alpha_limit),
                  sdp_solves=r.sdp_solves)
@@ -88,10 +105,16 @@ def _fields(task: str, r: Any, gs: GraphSet) -> tuple[dict[str, Any], dict[str, 
             c = getattr(r, kind)
             if c is not None:
                 files[kind] = c.to_dict()
+    elif task == "max-delay":
+        f.update(_max_delay_fields(r))
+        cex = r.counterexample
+        cert = r.certificates[-1] if hasattr(r, "certificates") and r.certificates else \
+            getattr(r, "certificate", None)      # with h: the certificate of d_lo
+        f.update(_rung(cert))
     else:  # falsify
         from ..counterexamples.cycles import cycle_str  # noqa: PLC0415
 
-        f.update(h_nec=_num(analytic_bounds(gs).h_nec), products=r.products,
+        f.update(h_nec=_h_nec(gs), products=r.products,
                  exhaustive=bool(r.exhaustive),
                  cycle=None if r.cycle is None else cycle_str(r.cycle),
                  cycle_length=None if r.cycle is None else len(r.cycle))
@@ -101,6 +124,26 @@ def _fields(task: str, r: Any, gs: GraphSet) -> tuple[dict[str, Any], dict[str, 
     if cex is not None:
         files["counterexample"] = cex.to_dict()
     return f, files
+
+
+def _max_delay_fields(r: Any) -> dict[str, Any]:
+    """The numbers of a :func:`lmicons.max_delay` result: ``d_lo, d_fals`` (with ``h``), or
+    the bracket on ``tau`` (``tau_lo`` the certificate's ``tau`` rounded down, ``tau_fals``
+    the counterexample's rounded up, as ``h_lo`` and ``h_fals`` of max-h)."""
+    if hasattr(r, "d_lo"):
+        return {"d_lo": r.d_lo, "d_fals": r.d_fals}
+    cert, cex = r.certificate, r.counterexample
+    lo = float_below(cert.tau) if cert is not None else r.tau_lo
+    fals = float_above(cex.tau) if cex is not None else None
+    nec = r.tau_nec if r.tau_nec is not None and math.isfinite(r.tau_nec) else None
+    up = fals if fals is not None else nec
+    return {"tau_lo": _num(lo),
+            "tau_lo_exact": None if cert is None else fraction_str(cert.tau),
+            "tau_fals": _num(fals),
+            "tau_fals_exact": None if cex is None else fraction_str(cex.tau),
+            "tau_nec": _num(nec), "tau_lo_over_tau_nec": _num(lo / nec) if nec else None,
+            "bracket_width": _num((up - lo) / up) if up else None,
+            "sdp_solves": r.sdp_solves}
 
 
 def _rebuild(d: Mapping[str, Any]) -> GraphSet:
@@ -209,10 +252,10 @@ def run_task(spec: Mapping[str, Any]) -> dict[str, Any]:
     try:
         _hook(spec)
         gs = _rebuild(spec["graph_set"])
-        args = (gs,) if spec["h"] is None else (gs, spec["h"])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            r = task_function(spec["task"])(*args, **spec["options"])
+            r = call_task(task_function(spec["task"]), spec["task"], gs, spec["h"],
+                          spec["options"])
         fields, files = _fields(spec["task"], r, gs)
         fields["status"] = "ok"
     except Exception as exc:  # a failing task is a row, never a crashed study
