@@ -33,6 +33,7 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from ..errors import LmiconsError
+from ..model.delay import Delay
 from ..model.sector import as_sector
 from ..proofs.counterexample import Counterexample
 from ..proofs.delay import DelayCertificate
@@ -296,8 +297,11 @@ def _rebuild_graph_set(row: Mapping[str, Any], out: Path) -> Any:
 
 
 def _disproof_again(row: Mapping[str, Any], out: Path, options: Mapping[str, Any],
-                    h: Fraction | None) -> str | None:
-    """Derive a DISPROVED row's mode-wise disproof again; None when it holds, else why not."""
+                    h: Fraction | None, *, delay: Any = None,
+                    what: str = "DISPROVED") -> str | None:
+    """Derive a DISPROVED row's mode-wise disproof again; None when it holds, else why not.
+    With ``delay`` (``max-delay`` at ``h``: the row's ``d_fals``, ``what``), the disproof at
+    ``h`` of the row's graph set with that delay."""
     from ..counterexamples.disproof import ct_mode_disproof  # noqa: PLC0415
     from ..search.certify import certify  # noqa: PLC0415 - heavy, only for these rows
 
@@ -312,12 +316,13 @@ def _disproof_again(row: Mapping[str, Any], out: Path, options: Mapping[str, Any
         found = [g for g in (base.with_agent(a).with_delay(d) for a in agents for d in delays)
                  if row_id(g.to_dict(), row["task"], row.get("h_exact"), options) == row["id"]]
     except (LmiconsError, OSError, KeyError, TypeError, ValueError) as exc:
-        return f"DISPROVED without a file, and its graph set cannot be rebuilt: {exc}"
+        return f"{what} without a file, and its graph set cannot be rebuilt: {exc}"
     if not found:
-        return ("DISPROVED without a file, and the graph set rebuilt from the row's "
+        return (f"{what} without a file, and the graph set rebuilt from the row's "
                 "parameters is not the row's (its id differs)")
-    gs = found[0]
-    if row["task"] == "max-h" or h is None:  # (max-delay without h: no spanning tree, any tau)
+    gs = found[0] if delay is None else found[0].with_delay(delay)
+    # (max-delay without h: a graph without a spanning tree fails at every tau)
+    if (row["task"] == "max-h" or h is None) and delay is None:
         return None if ct_mode_disproof(gs) is not None else (
             "DISPROVED (no h > 0 works), but every CT mode alone converges (single "
             "integrators: every graph has a directed spanning tree)")
@@ -327,7 +332,7 @@ def _disproof_again(row: Mapping[str, Any], out: Path, options: Mapping[str, Any
                 sector=options.get("sector"), **claim)
     if r.verdict.name == "DISPROVED" and r.disproof is not None:
         return None
-    return (f"DISPROVED without a counterexample file, but no mode-wise disproof holds: "
+    return (f"{what} without a counterexample file, but no mode-wise disproof holds: "
             f"{r.verdict.name}: {r.reason}")
 
 
@@ -520,4 +525,19 @@ def verify_row(row: Mapping[str, Any], out: str | Path, *, source: str = "rows.j
             miss(cf, "INCONCLUSIVE, but the row names a counterexample at its h")
     else:
         miss("", f"verdict {verdict!r} is not CERTIFIED, DISPROVED or INCONCLUSIVE")
+    if (task == "max-delay" and h is not None and verdict != "DISPROVED"
+            and isinstance(row.get("d_fals"), int) and row["d_fals"] > 0
+            and "counterexample" not in named):
+        # d_fals disproved by one lifted DT mode (a proved eigenvalue outside the unit disk)
+        dl = Delay(d=row["d_fals"], structure=options.get("structure", "relative"), ct=False)
+        try:
+            why = _disproof_again(row, out, options, h, delay=dl,
+                                  what=f"d_fals = {row['d_fals']}")
+        except Exception as exc:  # noqa: BLE001 - the row is input, as above
+            why = (f"d_fals = {row['d_fals']} without a file, and deriving its disproof again "
+                   f"raised {type(exc).__name__}: {exc}")
+        if why is not None:
+            miss("", why)
+        else:
+            disproofs += 1
     return bad, checked, disproofs
