@@ -501,6 +501,35 @@ def independent_check_certificate(cert) -> bool:
     return independent_check(cert.graph_set.adjacency, cert.h, cert.rho_c, cert.kappa, cert.P)
 
 
+def polytope_norm_squared_oracle(cert):
+    """``y -> ||y||_V^2`` for a (complex) polytope certificate, independently of lmicons'
+    engines: ``min sum |c_k| : sum c_k v_k = y`` by scipy's HiGHS LP (real vertices, split
+    ``c = c+ - c-``) or by a cvxpy SOCP with Clarabel (complex vertices)."""
+    import cvxpy as cp
+    from scipy.optimize import linprog
+
+    d = cert.to_dict()
+    cplx = d["format"].startswith("lmicons-complex-polytope")
+    if cplx:
+        V = np.array([[complex(float(Fraction(a)), float(Fraction(b))) for a, b in v]
+                      for v in d["vertices"]]).T
+    else:
+        V = np.array([[float(Fraction(a)) for a in v] for v in d["vertices"]]).T
+
+    def value(y):
+        if not cplx:
+            M = V.shape[1]
+            r = linprog(np.ones(2 * M), A_eq=np.hstack([V, -V]), b_eq=y,
+                        bounds=(0, None), method="highs")
+            assert r.status == 0, r.message
+            return r.fun ** 2
+        c = cp.Variable(V.shape[1], complex=True)
+        prob = cp.Problem(cp.Minimize(cp.sum(cp.abs(c))), [V @ c == y])
+        prob.solve(solver=cp.CLARABEL)
+        return prob.value ** 2
+    return value
+
+
 def switching_products_spectral_radius(laplacians, h: float, max_len: int) -> float:
     """Largest spectral radius (on the disagreement subspace) of every product of DT maps
     ``I - h L_s`` of length ``1..max_len``: brute force over all switching words."""
@@ -538,7 +567,7 @@ def simulate_switched(adjacency, h, P, rho_c, kappa, rng, segments: int = 60,
     (random durations, ``scipy.linalg.expm``) and the DT modes ``x+ = (I - h L_s) x``
     (blocks of 1..dt_block steps), from a random ``x0``, checking after *every* step the
     certified bound ``V(y(t)) <= exp(-2 rho_c t_c) kappa^t_d V(y(0))`` with
-    ``V(y) = y^T P y``, ``y_i = x_i - x_n``.
+    ``V(y) = y^T P y``, ``y_i = x_i - x_n`` (or ``V = P(y)`` for a callable ``P``).
 
     The dynamics commute with adding a constant to every agent and with scaling, so after
     each step ``x`` is shifted by ``-x_n 1`` and normalised (the scale is tracked in logs):
@@ -546,7 +575,7 @@ def simulate_switched(adjacency, h, P, rho_c, kappa, rng, segments: int = 60,
     """
     Ls = [laplacian_float(A) for A in adjacency]
     n = Ls[0].shape[0]
-    Pf = float_matrix(P)
+    Pf = None if callable(P) else float_matrix(P)
     h, rho_c, kappa = float(h), float(rho_c), float(kappa)
     log_kappa = math.log(kappa)
     x = rng.standard_normal(n)
@@ -554,7 +583,7 @@ def simulate_switched(adjacency, h, P, rho_c, kappa, rng, segments: int = 60,
 
     def log_v(vec) -> float:
         y = vec[:-1] - vec[-1]
-        v = float(y @ Pf @ y)
+        v = float(P(y)) if Pf is None else float(y @ Pf @ y)
         return math.log(v) + 2 * log_scale if v > 0 else -math.inf
 
     def spread(vec) -> float:

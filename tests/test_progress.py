@@ -195,8 +195,11 @@ def test_rate_offers_the_ladder_s_methods():
     rate = p._subparsers._group_actions[0].choices["rate"]
     method = next(a for a in rate._actions if a.dest == "method")
     assert tuple(method.choices) == METHODS
-    code, _, err = run("rate", "path-3", "--h", "0.6", "--method", "polytope")
-    assert code == 2 and err.count("\n") == 1 and "consensus" in err
+    # the polytope's own rates (issue 25: every kind that certifies consensus gives a rate):
+    # certified, and never beyond the mode-wise limits (suprema over every certificate)
+    p = _json("rate", "directed-switching-pair", "--h", "0.5", "--method", "polytope")
+    assert p["verdict"] == "CERTIFIED"
+    assert 0 < p["rho_c"] <= p["rho_c_limit"] and p["kappa_limit"] <= p["kappa"] < 1
     a = _json("rate", "directed-switching-pair", "--h", "0.5", "--method", "cqlf")
     b = _json("rate", "directed-switching-pair", "--h", "0.5")
     assert (a["rho_c"], a["kappa"], a["alpha"]) == (b["rho_c"], b["kappa"], b["alpha"])

@@ -18,6 +18,7 @@ from conftest import (
     independent_check_certificate,
     laplacian_exact,
     lrat_exact,
+    polytope_norm_squared_oracle,
     rational_fraction_of,
     simulate_switched,
     switching_products_spectral_radius,
@@ -161,20 +162,30 @@ def test_certified_rates_hold_along_simulated_trajectories(spec, t, seed):
     r = lmicons.max_decay_rate(gs, h)
     assert r.verdict is Verdict.CERTIFIED, r.reason
     rng = np.random.default_rng(seed)
+    def v_of(cert):
+        """V: y^T P y, or the square of the polytope norm (an independent LP/SOCP oracle;
+        the solvers' tolerance allows 1e-7 of V in place of rounding's 1e-9)."""
+        if hasattr(cert, "vertices"):
+            return polytope_norm_squared_oracle(cert), math.log1p(1e-7)
+        return cert.P, TOL
+
     for cert in (r.certificate, r.rho_c_certificate, r.kappa_certificate):
         assert_sound_certificate(cert, spec, h)
-        sim = simulate_switched(spec.mats, h, cert.P, cert.rho_c, cert.kappa, rng,
+        V, tol = v_of(cert)
+        sim = simulate_switched(spec.mats, h, V, cert.rho_c, cert.kappa, rng,
                                 segments=40, dt_block=3)
-        assert sim.worst_excess <= TOL
+        assert sim.worst_excess <= tol
     # long run with the combined-rate certificate: the disagreement must shrink
     cert = r.certificate
     rho, kap = float(cert.rho_c), float(cert.kappa)
     assert rho > 0 and kap < 1
     dt_block = min(200, max(1, math.ceil(2 / -math.log(kap))))
-    sim = simulate_switched(spec.mats, h, cert.P, cert.rho_c, cert.kappa, rng, segments=80,
+    V, tol = v_of(cert)
+    sim = simulate_switched(spec.mats, h, V, cert.rho_c, cert.kappa, rng, segments=80,
                             ct_scale=1 / rho, dt_block=dt_block)
-    assert sim.worst_excess <= TOL
-    assert sim.log_spread_ratio <= spread_bound_log(sim, cert.P, spec.n) + 1e-6
+    assert sim.worst_excess <= tol
+    if not callable(V):     # the spread bound from cond(P): quadratic certificates
+        assert sim.log_spread_ratio <= spread_bound_log(sim, cert.P, spec.n) + 1e-6
     assert sim.log_spread_ratio < math.log(1e-3)
 
 

@@ -145,7 +145,11 @@ def test_every_saved_certificate_and_counterexample_passes_check(swept):
         assert lmicons.check(cert_path).valid
         cert = lmicons.load_certificate(cert_path)
         assert cert.graph_set == rebuild(row)
-        assert cert.h == Fraction(row["h_lo_exact"]) and cert.rho_c == 0 and cert.kappa == 1
+        assert cert.h == Fraction(row["h_lo_exact"])
+        # a quadratic max-h certificate proves consensus alone (rho_c = 0, kappa = 1); a
+        # polytope norm proves its own rates with it: kappa = lambda^2 < 1 (issue 25)
+        assert (cert.kappa == Fraction(cert.lam) ** 2 < 1) if hasattr(cert, "lam") else (
+            cert.rho_c == 0 and cert.kappa == 1)
         n_cert += 1
         if row["counterexample"] is not None:
             cex = lmicons.load_certificate(out / row["counterexample"])

@@ -58,9 +58,9 @@ def certify_dwell(gs: GraphSet, h: object, dwell: Any, *, max_solves: int = 16,
     --------
     >>> import lmicons
     >>> gs = lmicons.GraphSet.example("directed-switching-pair")
-    >>> certify_dwell(gs, "0.79", Dwell(2, ct=False)).verdict.name          # K = 1: 0.783
+    >>> certify_dwell(gs, "0.79", lmicons.Dwell(2, ct=False)).verdict.name  # CQLF: 0.7507
     'CERTIFIED'
-    >>> certify_dwell(gs, "0.81", Dwell(2, ct=False)).verdict.name          # h_fals 0.8086
+    >>> certify_dwell(gs, "0.81", lmicons.Dwell(2, ct=False)).verdict.name  # h_fals 0.8086
     'DISPROVED'
     """
     with_model(gs, dwell=True)      # pointwise families: not covered

@@ -106,13 +106,17 @@ def extend_interval(cert: DwellCertificate, floor: Fraction | float = 0, *,
     Examples
     --------
     >>> import lmicons
-    >>> c = lmicons.certify(GraphSet.example("directed-switching-pair"), "0.79",
-    ...                     dwell=Dwell(2, ct=False)).certificate
+    >>> from lmicons.search.dwelldecide import certify_dwell
+    >>> c = certify_dwell(GraphSet.example("directed-switching-pair"), "0.79",
+    ...                   Dwell(2, ct=False)).certificate       # quadratic pieces on K steps
     >>> e = extend_interval(c, "0.7")
     >>> e.h_from < c.h, e.check().valid
     (True, True)
+
+    A certificate of arbitrary switching (any kind: ``certify(..., dwell=)`` returns one where
+    it proves the dwell) covers every ``h' <= h`` already and is returned as it is.
     """
-    if cert.arbitrary or not cert.pieces:
+    if not isinstance(cert, DwellCertificate) or cert.arbitrary or not cert.pieces:
         return cert
     fl = Fraction(floor) if not isinstance(floor, float) else round_down(floor)
     graph = dwell_graph(cert.graph_set.graph_names, cert.dwell, cert.variant)

@@ -20,6 +20,7 @@ from ..errors import ArgumentError, DimensionError
 from ..model.graphs import GraphSet
 from ..proofs.exact import fraction_str
 from ..proofs.polynomial import PolynomialCertificate
+from ..proofs.polytope import PolytopeRates
 from ..proofs.quadratic import Certificate
 from .schedule import Schedule
 
@@ -243,9 +244,10 @@ def _initial_state(gs: GraphSet, x0: Any) -> np.ndarray:
 
 
 def _certificate_data(cert: Any, gs: GraphSet, h: Fraction) -> tuple[Any, float, float]:
-    if not isinstance(cert, (Certificate, PolynomialCertificate)):
-        raise ArgumentError(f"certificate must be an lmicons Certificate or "
-                            f"PolynomialCertificate, got {type(cert).__name__}")
+    if not isinstance(cert, (Certificate, PolynomialCertificate, PolytopeRates)):
+        raise ArgumentError(f"certificate must be an lmicons Certificate, "
+                            f"PolynomialCertificate or a (complex) PolytopeCertificate, got "
+                            f"{type(cert).__name__}")
     certificate_fits(cert, gs, h)
     return cert, float(cert.rho_c), float(cert.kappa)
 
@@ -294,7 +296,8 @@ def decay_curves(cert: Any, Zs: np.ndarray, t_c: np.ndarray, t_d: np.ndarray
 
     Parameters
     ----------
-    cert : Certificate or PolynomialCertificate
+    cert : Certificate, PolynomialCertificate or a (complex) polytope certificate
+        A polytope certificate's ``V`` is ``||y||_V^2`` (:func:`polytope_norm`).
     Zs : numpy.ndarray
         States, one row per sample (any common offset: ``V`` sees ``x_i - x_n``).
     t_c, t_d : numpy.ndarray
@@ -317,17 +320,51 @@ def decay_curves(cert: Any, Zs: np.ndarray, t_c: np.ndarray, t_d: np.ndarray
     if isinstance(cert, PolynomialCertificate):
         V = cert.V(Zs)
     else:
-        P = np.array([[float(v) for v in row] for row in cert.P], dtype=float)
         p = cert.graph_set.p
         if p == 1:
             Y = Zs[:, :-1] - Zs[:, -1:]
         else:                     # agents: y = (E (x) I_p) x, agent-major
             X = Zs.reshape(Zs.shape[0], -1, p)
             Y = (X[:, :-1, :] - X[:, -1:, :]).reshape(Zs.shape[0], -1)
-        V = np.einsum("ki,ij,kj->k", Y, P, Y)
+        if isinstance(cert, PolytopeRates):
+            V = polytope_norm(cert, Y) ** 2
+        else:
+            P = np.array([[float(v) for v in row] for row in cert.P], dtype=float)
+            V = np.einsum("ki,ij,kj->k", Y, P, Y)
     rho, kap = float(cert.rho_c), float(cert.kappa)
     bound = V[0] * np.exp(d * (-2.0 * rho * t_c + t_d * math.log(kap)))
     return _frozen(V), _frozen(bound)
+
+
+def polytope_norm(cert: PolytopeRates, Y: np.ndarray) -> np.ndarray:
+    """The polytope norm ``||y||_V`` of a (complex) polytope certificate at each row of ``Y``.
+
+    ``||y||_V = min { sum_k |c_k| : sum_k c_k v_k = y }`` (the gauge of the absolutely convex
+    hull of the vertices), solved per row by the engines the polytope search uses: the warm
+    simplex of :class:`lmicons.solvers.polytope_lp.AbscoNorm` (real vertices) or the SOCPs of
+    :class:`lmicons.solvers.polytope_socp.ComplexAbscoNorm` (vertices in ``Q[i]^N``). Floating
+    point, for plotting ``V = ||y||_V^2`` against the certified bound: the claim itself is the
+    certificate's exact check.
+
+    Examples
+    --------
+    >>> import lmicons
+    >>> c = lmicons.certify(lmicons.GraphSet.example("directed-switching-pair"), "0.79").certificate
+    >>> v = np.array([[float(x) for x in c.vertices[0]]])
+    >>> float(np.round(polytope_norm(c, 3 * v)[0], 9))    # a vertex has norm <= 1 (here 1)
+    3.0
+    """
+    from ..solvers.polytope_lp import AbscoNorm  # noqa: PLC0415 - only with a polytope
+    from ..solvers.polytope_socp import ComplexAbscoNorm  # noqa: PLC0415
+
+    N = Y.shape[1]
+    first = cert.vertices[0][0] if cert.vertices and cert.vertices[0] else None
+    cplx = isinstance(first, tuple)
+    eng = ComplexAbscoNorm(N) if cplx else AbscoNorm(N)
+    for v in cert.vertices:
+        eng.add(np.array([float(a) + 1j * float(b) for a, b in v]) if cplx
+                else np.array([float(a) for a in v]))
+    return np.array([eng.norm(y.astype(complex) if cplx else y).value for y in Y])
 
 
 def _ct_count(tau: float, samples_per_unit: float) -> int:
