@@ -23,6 +23,7 @@ Usage::
 
     python benchmarks/bench_delay_dt.py                   # every row
     python benchmarks/bench_delay_dt.py --only pair       # rows whose name starts so
+    python benchmarks/bench_delay_dt.py --d 1 --d 2       # these delays only
 
 Results go to benchmarks/results/delay_dt.json (rows merged by name); a markdown table is
 printed.
@@ -96,6 +97,8 @@ def run(name: str, spec: str, d: int) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", action="append", default=[])
+    ap.add_argument("--d", type=int, action="append", default=[],
+                    help="only these delays (default 1, 2, 3)")
     args = ap.parse_args()
     path = HERE / "results" / "delay_dt.json"
     old = json.loads(path.read_text()) if path.exists() else {"rows": []}
@@ -103,7 +106,7 @@ def main() -> None:
     for name, spec in {**SMALL, **SCALE}.items():
         if args.only and not any(name.startswith(o) for o in args.only):
             continue
-        for d in DELAYS:
+        for d in args.d or DELAYS:
             r = run(name, spec, d)
             rows[r["row"]] = r
             print(json.dumps(r), flush=True)

@@ -196,6 +196,12 @@ def test_switching_with_delays_is_bracketed_soundly(seed, d, structure):
 def test_delay_files_record_the_delay_and_tampering_fails(tmp_path):
     gs = GraphSet.example("directed-switching-pair")
     r = lmicons.max_certified_h(gs, delay="d=1", rtol=1e-5, degree=2)
+    # h_fals is the crossing of its own cycle (the search walks down to it): the lifted
+    # product diverges at h_fals and converges just below (independent lifted maps)
+    cex = r.counterexample
+    word = [gs.graph_names.index(s[1]) for s in cex.cycle]
+    assert _radius(gs, float(cex.h), 1, word=word) >= 1 - 1e-12
+    assert _radius(gs, float(cex.h) * (1 - 1e-7), 1, word=word) < 1
     d = r.certificate.to_dict()
     assert d["graph_set"]["delay"]["d"] == 1 and d["graph_set"]["h"] == d["h"]
     path = tmp_path / "c.json"

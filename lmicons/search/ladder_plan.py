@@ -341,7 +341,7 @@ def plan_ladder(gs: GraphSet, degree: int | str = "auto", *, method: str = "auto
     auto = method == "auto"
     if method in ("auto", "polytope"):
         skip = exact_problem(gs, "polytope") or (
-            (f"{gs.n} agents > {POLYTOPE_MAX_N}" if gs.p == 1 else
+            (f"{gs.n} agents > {POLYTOPE_MAX_N}" if gs.n - 1 == N else
              f"dimension {N} > {POLYTOPE_MAX_N - 1}") if auto and N + 1 > POLYTOPE_MAX_N
                 else None)
         rungs.append(Rung("polytope", 0, N, skip))

@@ -10,7 +10,11 @@ certificate at ``h`` claims that ``h`` alone, and there are no CT modes (DT-only
 :func:`max_h_pointwise` searches the largest ``h`` the search can certify, each claim at its
 own ``h``: the single modes' crossings ``rho(Phi_s(h)) = 1`` first (a floating-point scan
 along ``h``, each crossing checked rigorously just above it: the upper end ``h_fals``), then
-a bisection of :func:`lmicons.certify` calls on the bound families below it. The result says
+a bisection of :func:`lmicons.certify` calls on the bound families below it; where a call is
+disproved by a switching cycle, the upper end walks down to that cycle's own crossing (a float
+bisection on ``rho(T(h)) = 1``, proved just above it) and the next call goes just below it, as
+the Euler path's ``h_fals`` does (on directed-switching-pair with ``d = 1``: 2 calls in place
+of 22, and a lower ``h_fals``). The result says
 what is claimed: ``h_lo`` is certified at ``h_lo`` and ``h_fals`` disproved at ``h_fals``;
 nothing is claimed about the ``h`` in between or below (no cover certificates).
 :func:`rates_pointwise` is the DT factor at one ``h`` (there is no CT rate).
@@ -97,6 +101,46 @@ def mode_crossings(gs: GraphSet) -> dict[str, float]:
         if all(v < math.inf for v in out.values()):
             break
     return out
+
+
+def _cycle_rho(gs: GraphSet, cycle: tuple, h: float) -> float:
+    """``rho(T)^(1/len)`` of a DT cycle's transition matrix at ``h`` (floating point)."""
+    maps = dict(zip(gs.graph_names, orthonormal_reduced(gs.at(Fraction(h))), strict=True))
+    N = next(iter(maps.values())).shape[0]
+    T = np.eye(N)
+    for step in cycle:
+        T = (np.eye(N) - h * maps[step[1]]) @ T
+    return float(np.max(np.abs(np.linalg.eigvals(T)))) ** (1.0 / len(cycle))
+
+
+def _cycle_fals(gs: GraphSet, cycle: tuple, lo: float, hi: float
+                ) -> tuple[Fraction, Counterexample] | None:
+    """The lowest ``h`` in ``(lo, hi)`` at which a DT cycle found at ``hi`` is proved not to
+    converge: a floating-point bisection on its crossing ``rho(T(h)) = 1`` (the maps are not
+    of the Euler form, so this is *a* crossing, the one the bisection meets), then the
+    rigorous check just above it. None where the cycle has CT steps or nothing is proved."""
+    if not cycle or any(step[0] != "DT" for step in cycle):
+        return None
+    a, b = max(lo, 0.0), hi
+    if a > 0 and _cycle_rho(gs, cycle, a) >= 1.0:
+        return None
+    for _ in range(60):
+        mid = 0.5 * (a + b)
+        if not a < mid < b:
+            break
+        if _cycle_rho(gs, cycle, mid) >= 1.0:
+            b = mid
+        else:
+            a = mid
+    for bump in (1e-12, 1e-9, 1e-6):
+        hq = round_up(b * (1 + bump))
+        if not hq < Fraction(hi):
+            break
+        bound = gs.at(hq)
+        c = check_cycle(bound, hq, list(cycle))
+        if c.valid:
+            return hq, Counterexample(bound, hq, tuple(cycle), c)
+    return None
 
 
 def _single_mode_fals(gs: GraphSet, crossings: dict[str, float]
@@ -196,12 +240,19 @@ def max_h_pointwise(gs: GraphSet, *, rtol: float = 1e-6, progress: Any = None,
         calls += 1
         solves += r.sdp_solves
         status = r.verdict.name.lower()
+        walked = False
         if r.verdict is Verdict.CERTIFIED:
             lo, lo_cert = float_below(hq), r.certificate     # what is proved, rounded down
         else:
             if r.counterexample is not None and (h_fals is None or hq < h_fals):
                 h_fals, cex = hq, r.counterexample
-            hi = min(hi, float(hq))
+                # walk down to the cycle's own crossing (as h_fals on the Euler path): the
+                # next trial goes just below it, not to the midpoint
+                down = _cycle_fals(gs, tuple(r.counterexample.cycle), lo, float(hq))
+                if down is not None and down[0] < h_fals:
+                    h_fals, cex = down
+                    walked = True
+            hi = min(hi, float(hq), float(h_fals) if h_fals is not None else math.inf)
         step = SearchStep(len(steps) + 1, "pointwise", float(hq), status, None, None, lo, hi,
                           r.seconds, f"[h] certify at this h ({r.method or status})")
         steps.append(step)
@@ -209,7 +260,8 @@ def max_h_pointwise(gs: GraphSet, *, rtol: float = 1e-6, progress: Any = None,
             progress(step)
         if hi <= lo or (hi - lo) <= rtol * hi:
             break
-        trial = 0.5 * (lo + hi) if lo > 0 else hi * 0.5
+        near = hi * (1 - rtol / 4)
+        trial = near if walked and near > lo else (0.5 * (lo + hi) if lo > 0 else hi * 0.5)
     verdict = Verdict.CERTIFIED if lo_cert is not None else Verdict.INCONCLUSIVE
     fals = None if h_fals is None else float_above(h_fals)
     width = None if fals is None or lo_cert is None else (fals - lo) / fals
