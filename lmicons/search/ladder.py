@@ -38,6 +38,8 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Any
 
+import numpy as np
+
 from ..counterexamples.cycles import cycle_str
 from ..errors import ArgumentError
 from ..model.graphs import GraphSet
@@ -83,6 +85,11 @@ _WIDE_BUILD = LADDER_TARGET / 2
 CANDIDATE_MAX_LENGTH = 32
 #: ... in at most this many searches (each of the counterexample search's product budget)
 CANDIDATE_SEARCHES = 4
+#: then the candidate's repeated block taken more or fewer times, up to this many steps
+#: (:func:`lmicons.counterexamples.powers.power_variants`) ...
+POWER_MAX_LENGTH = 128
+#: ... the fastest few of these (at h_fals) located and checked exactly
+POWER_CANDIDATES = 3
 
 
 @dataclass
@@ -326,7 +333,45 @@ def _deeper_candidate(gs: GraphSet, cex: Any, lo: float, rtol: float, cert: Any)
     except ArgumentError:
         return cex
     better = res.counterexample
-    return better if better is not None and better.h < cex.h else cex
+    if better is None or not better.h < cex.h:
+        better = cex
+    return _longer_powers(gs, better)
+
+
+def _longer_powers(gs: GraphSet, cex: Any) -> Any:
+    """The candidate with its repeated block taken more (or fewer) times, when that cycle
+    diverges at a smaller ``h`` (checked exactly): the fastest cycle is often a block
+    repeated more often than the searched length allows
+    (:mod:`lmicons.counterexamples.powers`; a 5-agent double-integrator pair: 35 steps
+    ``G1 (G1 G2)^17``, whose polytope closes the bracket to 5e-7, where the 32-step search
+    found ``G1 (G1 G2)^15``)."""
+    from ..counterexamples.powers import power_variants  # noqa: PLC0415
+    from .invariant_polytope import _float_lrat, cycle_crossing  # noqa: PLC0415
+    from .polytope import _counterexample_above  # noqa: PLC0415
+
+    if any(step[0] != "DT" for step in cex.cycle):
+        return cex
+    names = list(gs.graph_names)
+    word = [names.index(step[1]) for step in cex.cycle]
+    h = float(cex.h)
+    N = gs.dim
+    letters = [np.eye(N) - h * L for L in _float_lrat(gs)]
+    best = cex
+    tried = 0
+    for g, w in power_variants(letters, word, max_length=POWER_MAX_LENGTH):
+        if g <= 1 or tried >= POWER_CANDIDATES:
+            break              # below 1 at h_fals: no crossing below it
+        if len(w) == len(word):
+            continue           # the candidate itself (a rotation of it)
+        tried += 1
+        steps = tuple(("DT", names[i]) for i in w)
+        hc = cycle_crossing(gs, steps, hi=h)
+        if hc is None:
+            continue
+        c = _counterexample_above(gs, steps, hc)
+        if c is not None and c.h < best.h:
+            best = c
+    return best
 
 
 def _polytope_skip(cex: Any) -> str | None:
