@@ -362,15 +362,20 @@ def build_polytope(
         # the maps are real: the conjugate orbit belongs to conj(mu); with it the polytope
         # is its own conjugate, which a real extremal norm can always be taken to be
         start += orbit(B, idx, v0.conj())
-    status = growth.grow(growth.add(start))
-    extra = 0
+    # the orbit in a common invariant subspace of the maps (e.g. one eigenvector of a single
+    # map, or agents that some subgraph never hears): small vectors across its complement,
+    # whose orbits decay into the polytope when the cycle is dominant (the extra vertices of
+    # Mejstrik's algorithm), added at the start, so that the vertices span and every
+    # membership test has a warm basis (without one each is a HiGHS solve from scratch:
+    # 17 ms instead of about 1 at 1200 vertices in dimension 10)
+    more = _across_invariant_span(B, start, N)
+    extra = len(more)
+    status = growth.grow(growth.add(start + more))
     if status is None and complement(growth.poly.V, N).shape[1]:
-        # the orbit spans a common invariant subspace (e.g. one eigenvector of a single
-        # map): add small vectors across its complement, whose orbits decay into the
-        # polytope when the cycle is dominant (the extra vertices of Mejstrik's algorithm)
+        # what the subspace test missed (rounding): the same after the growth
         scale = 1e-2 * float(np.min(np.linalg.norm(growth.poly.V, axis=0)))
         more = [scale * u for u in complement(growth.poly.V, N).T]
-        extra = len(more)
+        extra += len(more)
         status = growth.grow(growth.add(more))
     if status is not None:
         return fail(f"no invariant polytope within the budget: {status}",
@@ -415,6 +420,25 @@ def build_polytope(
         return fail(f"the rounded polytope fails its exact check: {chk.reason}", **stats)
     return PolytopeAttempt(hq, cert, f"certified: {chk.reason}", M, gens, lps, r, float(lam),
                            time.perf_counter() - t0)
+
+
+def _across_invariant_span(B: Sequence[np.ndarray], start: Sequence[np.ndarray], N: int
+                           ) -> list[np.ndarray]:
+    """Small vectors spanning the complement of the smallest subspace that contains
+    ``start`` and is invariant under every map (none when that is the whole space)."""
+    S = np.column_stack(list(start))
+    d = 0
+    while True:
+        Y = np.hstack([S] + [b @ S for b in B])
+        U, sv, _ = np.linalg.svd(Y, full_matrices=False)
+        rank = int(np.sum(sv > 1e-9 * sv[0])) if len(sv) and sv[0] > 0 else 0
+        if rank >= N:
+            return []
+        if rank == d:
+            break
+        S, d = U[:, :rank], rank
+    scale = 1e-2 * float(np.min(np.linalg.norm(np.column_stack(list(start)), axis=0)))
+    return [scale * u for u in complement(S, N).T]
 
 
 def _certificate(gs: GraphSet, h: Fraction, lam: Fraction, ex: ExactPolytope, steps: tuple,
