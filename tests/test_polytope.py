@@ -294,6 +294,33 @@ def test_single_mode_needs_extra_vertices():
     assert Fraction(2, 3) * (1 - Fraction(1, 10**5)) <= r.h_lo < Fraction(2, 3) <= r.h_fals
 
 
+def test_a_common_invariant_subspace_of_two_maps():
+    """random-directed 6-1-2 (single integrators): the orbit of G1 G2's leading eigenvector
+    under both DT maps spans 4 of the 5 dimensions (numpy Krylov ranks in the basis
+    y_i = x_i - x_n, built here from the adjacency); vectors across it join the start
+    vertices, and the polytope spans R^5 and checks with Fractions only, just below the
+    cycle's crossing."""
+    gs = lmicons.random_graph_set("random-directed", 6, 2, p="0.3", weights=[1, 2], seed=1)
+    n = gs.n
+    maps = []
+    for A in gs.adjacency:
+        Af = np.array([[float(x) for x in row] for row in A])
+        L = np.diag(Af.sum(axis=1)) - Af
+        maps.append(np.eye(n - 1) - 0.344 * (L[:-1, :-1] - L[-1, :-1][None, :]))
+    ev, W = np.linalg.eig(maps[1] @ maps[0])
+    K = np.real(W[:, [int(np.argmax(abs(ev)))]])
+    while True:
+        U, sv, _ = np.linalg.svd(np.hstack([K] + [M @ K for M in maps]), full_matrices=False)
+        rank = int(np.sum(sv > 1e-9 * sv[0]))
+        if rank == K.shape[1]:
+            break
+        K = U[:, :rank]
+    assert K.shape[1] == n - 2
+    a = build_polytope(gs, "0.344", [("DT", "G1"), ("DT", "G2")])
+    assert a.certificate is not None and _independent_check(a.certificate)
+    assert "1 added across a common invariant subspace" in a.certificate.method
+
+
 def test_pruning_keeps_the_polytope():
     """Dropping interior vertices keeps the same polytope: the pruned vertices are a strict
     subset of the unpruned ones, every dropped one lies in absco(pruned) (SciPy's LP), and
