@@ -12,8 +12,10 @@ Rows:
 * ``di-*`` double integrators ``u_i = sum_j a_ij ((r_j - r_i) + 2 (v_j - v_i))`` (kp = 1,
   kv = 2), Euler: ``di-pair`` (directed-switching-pair), ``di-rand-N-S-M``
   (``random_graph_set("random-directed", n=N, m=M, p=0.3, weights=[1, 2], seed=S)``),
-  ``di-chords-N-M`` (bench_large_n.py's rings with chords, relabelled, seed 1),
-  ``di-copies-50-2`` (``relabelled-copies``, n = 50: state dimension 98, the first-order path);
+  ``di-chords-N-M`` (bench_large_n.py's rings with chords, relabelled, seed 1; at 15 and 20
+  agents these gains fail the CT condition of Yu, Chen and Cao, so DISPROVED is the answer),
+  ``di-copies-N-2`` (``relabelled-copies``, ``p = 0.3``, seed 0; n = 10, 15, 20, and n = 50:
+  state dimension 98, the first-order path);
 * ``si-*`` single integrators, run twice: with this checkout and with the commit before the
   agent model (``--before REV``, default 78fbb7e, checked out into a temporary worktree):
   the answers must be equal and the time no worse.
@@ -46,7 +48,8 @@ sys.path.insert(0, str(HERE))
 SMALL = [(4, 1, 2), (4, 3, 2), (5, 0, 2), (5, 10, 2), (6, 1, 2), (4, 2, 3), (5, 3, 3),
          (6, 2, 3)]
 DI = (["di-pair"] + [f"di-rand-{n}-{s}-{m}" for n, s, m in SMALL]
-      + ["di-chords-10-2", "di-chords-15-2", "di-chords-20-2", "di-copies-50-2"])
+      + ["di-chords-10-2", "di-chords-15-2", "di-chords-20-2", "di-copies-10-2",
+         "di-copies-15-2", "di-copies-20-2", "di-copies-50-2"])
 SI = ["si-pair", "si-chain-ring-6", "si-rand-4-1-2", "si-rand-5-0-2", "si-rand-6-1-2",
       "si-copies-10-3"]
 ROWS = DI + SI
@@ -55,7 +58,11 @@ TARGETS: dict[str, tuple[float | None, float]] = {"di-pair": (1e-5, 60)}
 for _n, _s, _m in SMALL:
     TARGETS[f"di-rand-{_n}-{_s}-{_m}"] = (1e-5, 60)
 for _n in (10, 15, 20):
-    TARGETS[f"di-chords-{_n}-2"] = (2e-2, 300)
+    TARGETS[f"di-copies-{_n}-2"] = (2e-2, 300)
+TARGETS["di-chords-10-2"] = (2e-2, 300)
+# di-chords-15-2 and -20-2: no target - with kp = 1, kv = 2 these rings fail Yu, Chen and
+# Cao's condition kv^2 / kp > max Im(mu)^2 / (Re(mu) |mu|^2) (CT consensus itself fails), so
+# the right answer is DISPROVED at every h (a checked CT mode)
 TARGETS["di-copies-50-2"] = (None, 300)
 
 
