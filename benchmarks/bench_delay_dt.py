@@ -99,8 +99,10 @@ def main() -> None:
     ap.add_argument("--only", action="append", default=[])
     ap.add_argument("--d", type=int, action="append", default=[],
                     help="only these delays (default 1, 2, 3)")
+    ap.add_argument("--out", type=Path, default=HERE / "results" / "delay_dt.json",
+                    help="results file (rows merged by name)")
     args = ap.parse_args()
-    path = HERE / "results" / "delay_dt.json"
+    path = args.out
     old = json.loads(path.read_text()) if path.exists() else {"rows": []}
     rows = {r["row"]: r for r in old["rows"]}
     for name, spec in {**SMALL, **SCALE}.items():
