@@ -177,7 +177,9 @@ def table(rows: dict) -> str:
         lead = {True: "real", False: "complex", None: "-"}[r["leading_real"]]
         tgt = "" if t is None else (f"proved h_lo in {t} s" if b is None else
                                     f"{_pct(b)} in {t} s")
-        lines.append(f"| {name} | {r['n']} | {r['m']} | {r['dim']} | {_pct(r['bracket'])} | "
+        cell = ("DISPROVED (no h)" if r.get("verdict") == "DISPROVED" and r["h_lo"] == 0
+                else _pct(r["bracket"]))
+        lines.append(f"| {name} | {r['n']} | {r['m']} | {r['dim']} | {cell} | "
                      f"{r['kind']} | {lead} | {r['seconds']:.1f} ({r['cpu_seconds']:.1f}) | "
                      f"{tgt} | {met} |")
     lines += ["", "| single integrators | h_lo now = before | bracket | s now (CPU) | "
