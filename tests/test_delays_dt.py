@@ -253,6 +253,24 @@ def test_delayed_runs_follow_the_lifted_recursion():
         lmicons.simulate(gs, "0.3", [("CT", "G1", 1)], delay="d=1")
 
 
+def test_delayed_runs_with_a_polytope_certificate():
+    """Near the limit the certificate of the lifted family is a polytope norm: the run draws
+    V = ||y||^2 of it, equal at the start to an independent LP gauge of the constant history
+    (y = (x_i - x_n) in each of the d + 1 blocks), and under the certified bound."""
+    from conftest import polytope_norm_squared_oracle
+
+    gs = GraphSet.example("directed-switching-pair")
+    r = lmicons.max_certified_h(gs, delay="d=1", method="polytope")
+    cert = r.certificate
+    assert cert is not None and hasattr(cert, "vertices") and cert.check().valid
+    sched = lmicons.Schedule.random(gs, 2, segments=30, p_dt=1.0)
+    x0 = np.arange(1.0, 6.0)
+    run = lmicons.simulate(gs, cert.h, sched, x0=x0, certificate=cert, delay="d=1")
+    y = np.tile(x0[:-1] - x0[-1], 2)
+    assert run.V[0] == pytest.approx(polytope_norm_squared_oracle(cert)(y), rel=1e-7)
+    assert run.bound_respected and run.V[-1] < run.V[0]
+
+
 def test_cli_delays():
     out = io.StringIO()
     assert main(["certify", "directed-switching-pair", "--h", "0.3", "--delay", "d=1",

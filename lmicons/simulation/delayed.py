@@ -19,8 +19,9 @@ import numpy as np
 
 from ..errors import ArgumentError
 from ..model.graphs import GraphSet
+from ..proofs.polytope import PolytopeRates
 from .schedule import Schedule
-from .trajectory import SimulationResult, _frozen
+from .trajectory import SimulationResult, _bound_rtol, _frozen, polytope_norm
 
 __all__ = ["lifted_maps", "simulate_delayed"]
 
@@ -106,9 +107,12 @@ def simulate_delayed(gs: GraphSet, hq: Fraction, schedule: Schedule, x: np.ndarr
     rho_c = kappa = None
     t_d = np.array(tds)
     if certificate is not None:
-        P = np.array([[float(v) for v in row] for row in certificate.P], dtype=float)
         Y = _history_coordinates(gs, H)
-        V = np.einsum("ki,ij,kj->k", Y, P, Y)
+        if isinstance(certificate, PolytopeRates):     # V = ||y||_V^2 (a polytope norm)
+            V = polytope_norm(certificate, Y) ** 2
+        else:
+            P = np.array([[float(v) for v in row] for row in certificate.P], dtype=float)
+            V = np.einsum("ki,ij,kj->k", Y, P, Y)
         kappa = certificate.kappa
         rho_c = certificate.rho_c
         V_bound = V[0] * float(kappa) ** t_d
@@ -120,4 +124,5 @@ def simulate_delayed(gs: GraphSet, hq: Fraction, schedule: Schedule, x: np.ndarr
         ct_time=_frozen(np.zeros(len(times))), dt_steps=_frozen(t_d), schedule=schedule,
         graph_set=gs.name, h=hq, nodes=gs.nodes, graph_names=gs.graph_names,
         dt_duration=d_dt, V=V, V_bound=V_bound, rho_c=rho_c, kappa=kappa, p=p,
-        model=gs.model + f"; history x(-j) = x(0), j = 1..{d}")
+        model=gs.model + f"; history x(-j) = x(0), j = 1..{d}",
+        bound_rtol=_bound_rtol(certificate))

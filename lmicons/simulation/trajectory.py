@@ -25,7 +25,7 @@ from ..proofs.quadratic import Certificate
 from .schedule import Schedule
 
 __all__ = ["SimulationResult", "run_schedule", "certificate_fits", "decay_curves",
-           "MAX_SAMPLES", "BOUND_RTOL"]
+           "MAX_SAMPLES", "BOUND_RTOL", "GAUGE_RTOL"]
 
 #: Largest number of time samples :func:`lmicons.simulate` will produce (lower
 #: ``samples_per_unit``).
@@ -33,6 +33,8 @@ MAX_SAMPLES = 2_000_000
 
 #: Relative slack allowed by :attr:`SimulationResult.bound_respected` (floating point).
 BOUND_RTOL = 1e-9
+#: the slack where V is a polytope norm from an LP/SOCP solve (its feasibility tolerance)
+GAUGE_RTOL = 1e-6
 
 # ---------------------------------------------------------------------------- results
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -82,6 +84,10 @@ class SimulationResult:
         ``f`` (its formula); None for the linear protocol.
     sector : Sector or None
         The sector the coupling's values were checked against.
+    bound_rtol : float
+        The relative slack of :attr:`bound_respected`: :data:`BOUND_RTOL` (rounding) where
+        ``V`` is a closed form, :data:`GAUGE_RTOL` where it is a polytope norm solved in
+        floating point (LP/SOCP tolerances).
 
     Examples
     --------
@@ -116,6 +122,7 @@ class SimulationResult:
     sector: Any = None
     p: int = 1
     model: str = "single integrator"
+    bound_rtol: float = BOUND_RTOL
 
     def component(self, j: int) -> np.ndarray:
         """Component ``j`` of every agent's state, ``n x len(times)`` (for agents with
@@ -151,9 +158,9 @@ class SimulationResult:
 
     @property
     def bound_respected(self) -> bool | None:
-        """``V <= V_bound (1 + 1e-9)`` at every sample; None without a certificate."""
+        """``V <= V_bound (1 + bound_rtol)`` at every sample; None without a certificate."""
         ratio = self.bound_ratio
-        return None if ratio is None else ratio <= 1 + BOUND_RTOL
+        return None if ratio is None else ratio <= 1 + self.bound_rtol
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (arrays as lists, ``h`` and rates as exact strings).
@@ -336,6 +343,10 @@ def decay_curves(cert: Any, Zs: np.ndarray, t_c: np.ndarray, t_d: np.ndarray
     return _frozen(V), _frozen(bound)
 
 
+def _bound_rtol(cert: Any) -> float:
+    return GAUGE_RTOL if isinstance(cert, PolytopeRates) else BOUND_RTOL
+
+
 def polytope_norm(cert: PolytopeRates, Y: np.ndarray) -> np.ndarray:
     """The polytope norm ``||y||_V`` of a (complex) polytope certificate at each row of ``Y``.
 
@@ -466,7 +477,8 @@ def run_schedule(gs: GraphSet, hq: Fraction, schedule: Schedule, x: np.ndarray, 
         segment_states=_frozen(seg_states), disagreement=_frozen(dis),
         ct_time=_frozen(t_c_arr), dt_steps=_frozen(t_d_arr), schedule=schedule,
         graph_set=gs.name, h=hq, nodes=gs.nodes, graph_names=gs.graph_names,
-        dt_duration=d_dt, V=V, V_bound=V_bound, rho_c=rho_c, kappa=kappa, **extra)
+        dt_duration=d_dt, V=V, V_bound=V_bound, rho_c=rho_c, kappa=kappa,
+        bound_rtol=_bound_rtol(certificate), **extra)
 
 
 def _run_agents(gs: GraphSet, hq: Fraction, schedule: Schedule, x: np.ndarray, spu: int,
@@ -543,4 +555,4 @@ def _run_agents(gs: GraphSet, hq: Fraction, schedule: Schedule, x: np.ndarray, s
         ct_time=_frozen(t_c_arr), dt_steps=_frozen(t_d_arr), schedule=schedule,
         graph_set=gs.name, h=hq, nodes=gs.nodes, graph_names=gs.graph_names,
         dt_duration=d_dt, V=V, V_bound=V_bound, rho_c=rho_c, kappa=kappa, p=p,
-        model=gs.model, **extra)
+        model=gs.model, bound_rtol=_bound_rtol(certificate), **extra)
