@@ -113,44 +113,34 @@ def unused_option(task: str, key: str, h: Fraction | None) -> str | None:
     return None
 
 
-def read_delays(raw: Any, source: str) -> tuple[Delay, ...]:
-    """The ``delay`` entry: one delay or a list of them (empty: no delay)."""
-    if raw is None:
-        return ()
+def _read_models(raw: Any, source: str, key: str, parse: Callable[..., Any],
+                 what: str) -> tuple[Any, ...]:
+    """One model entry (``agent``, ``delay``): one value or a non-empty list without repeats,
+    each parsed by ``parse`` (a string as the CLI form, else a mapping)."""
     items = raw if isinstance(raw, list) else [raw]
     if not items:
-        raise StudyError(f"{source}: delay: empty list")
+        raise StudyError(f"{source}: {key}: empty list")
     out = []
-    for k, d in enumerate(items):
-        where = f"{source}: delay" + (f"[{k}]" if isinstance(raw, list) else "")
+    for k, item in enumerate(items):
+        where = _where(source, key, k, isinstance(raw, list))
         try:
-            out.append(as_delay(json_value(d, where) if not isinstance(d, str) else d,
-                                source=where))
+            out.append(parse(json_value(item, where) if not isinstance(item, str) else item,
+                             source=where))
         except LmiconsError as exc:
             raise StudyError(" ".join(str(exc).split())) from None
     if len(set(out)) != len(out):
-        raise StudyError(f"{source}: delay: {show(raw)} repeats a delay")
+        raise StudyError(f"{source}: {key}: {show(raw)} repeats {what}")
     return tuple(out)
+
+
+def read_delays(raw: Any, source: str) -> tuple[Delay, ...]:
+    """The ``delay`` entry: one delay or a list of them (empty: no delay)."""
+    return () if raw is None else _read_models(raw, source, "delay", as_delay, "a delay")
 
 
 def read_agents(raw: Any, source: str) -> tuple[Any, ...]:
     """The ``agent`` entry: one agents' model or a list of them (None: single integrators)."""
-    if raw is None:
-        return (None,)
-    items = raw if isinstance(raw, list) else [raw]
-    if not items:
-        raise StudyError(f"{source}: agent: empty list")
-    out = []
-    for k, a in enumerate(items):
-        where = f"{source}: agent" + (f"[{k}]" if isinstance(raw, list) else "")
-        try:
-            out.append(as_agent(json_value(a, where) if not isinstance(a, str) else a,
-                                source=where))
-        except LmiconsError as exc:
-            raise StudyError(" ".join(str(exc).split())) from None
-    if len(set(out)) != len(out):
-        raise StudyError(f"{source}: agent: {show(raw)} repeats a model")
-    return tuple(out)
+    return (None,) if raw is None else _read_models(raw, source, "agent", as_agent, "a model")
 
 
 def _where(source: str, key: str, k: int, many: bool) -> str:
